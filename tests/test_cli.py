@@ -1,0 +1,56 @@
+"""The ibis-pin command line: info, urdf (issue 2 §4, §7)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from ibis_pin.cli import main
+
+
+def test_info_text_shows_both_lopt_sets(capsys):
+    assert main(["info"]) == 0
+    out = capsys.readouterr().out
+    assert "l_opt pub" in out and "l_opt cal" in out
+    assert "PT" in out and "ECU" in out
+    assert "1.19992 kg" in out
+
+
+def test_info_json_keys(capsys):
+    assert main(["info", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    for key in ("total_mass_kg", "nq", "nv", "joints", "muscles", "derived"):
+        assert key in info
+    assert info["nq"] == 20 and info["nv"] == 20
+    assert info["total_mass_kg"] == pytest.approx(1.19992, abs=1e-5)
+    ecu = next(m for m in info["muscles"] if m["name"] == "ECU")
+    # SPEC §3 erratum 4: ECU fibre 27.8 x l_opt at the neutral pose with App. B l_opt; 1 when calibrated
+    assert ecu["fibre_length_over_lopt"]["published_neutral"] == pytest.approx(27.8, abs=0.1)
+    assert ecu["fibre_length_over_lopt"]["calibrated_q_ref"] == pytest.approx(1.0, abs=1e-9)
+    assert info["derived"]["body_flat_plate_area_m2"] == pytest.approx(2.686e-3, abs=1e-6)
+
+
+def test_bad_params_file_exits_nonzero_with_message(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[meta\n")
+    assert main(["info", "--params", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "malformed TOML" in err and "line 1" in err
+
+
+def test_urdf_command(tmp_path):
+    out = tmp_path / "bird.urdf"
+    assert main(["urdf", "--out", str(out)]) == 0
+    assert out.exists() and (tmp_path / "meshes").is_dir()
+
+
+def test_console_script_installed():
+    exe = shutil.which("ibis-pin")
+    cmd = [exe] if exe else [sys.executable, "-m", "ibis_pin.cli"]
+    res = subprocess.run(cmd + ["info", "--json"], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert json.loads(res.stdout)["nv"] == 20
