@@ -27,6 +27,14 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_muscle_curves(args: argparse.Namespace) -> int:
+    from ibis_pin.muscle_curves import write_muscle_curves
+
+    written = write_muscle_curves(args.out, args.params)
+    print(f"wrote {len(written)} files in {args.out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``ibis-pin``."""
     parser = argparse.ArgumentParser(
@@ -44,6 +52,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--params", type=Path, default=None, help="parameter file (default: Northern Bald Ibis)")
     p.add_argument("--out", type=Path, required=True, help="URDF file to write")
     p.set_defaults(func=_cmd_urdf)
+
+    p = sub.add_parser("muscle-curves", help="muscle model curves (thesis Figs. 4.7-4.12, 4.15-4.19) and CSVs")
+    p.add_argument("--params", type=Path, default=None, help="parameter file (default: Northern Bald Ibis)")
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.set_defaults(func=_cmd_muscle_curves)
     return parser
 
 

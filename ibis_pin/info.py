@@ -10,6 +10,9 @@ import numpy as np
 
 from ibis_pin import morphology as mo
 from ibis_pin.model import Bird, load_bird
+from ibis_pin.muscle.activation import activation_ratio, activation_time_constant_norm
+from ibis_pin.muscle.curves import max_shortening_velocity_norm, time_scale
+from ibis_pin.muscle.mtu import max_optimal_pennation, negligible_pennation_angle
 from ibis_pin.musculature import rigid_tendon_fibre_length
 from ibis_pin.paths import muscle_geometry
 
@@ -84,12 +87,12 @@ def bird_info(params: str | Path | None = None) -> dict[str, Any]:
         "body_drag_coefficient": mo.body_drag_coefficient(p),
         "body_flat_plate_area_m2": mo.body_flat_plate_area(p),
         "max_lift_to_drag": mo.max_lift_to_drag(p),
-        "muscle_time_scale_s": mo.time_scale(mm),
-        "max_shortening_velocity_lopt_per_s": mo.max_shortening_velocity_norm(mm),
-        "alpha0_max_deg": math.degrees(mo.alpha0_max(mm)),
-        "alpha0_negligible_deg": math.degrees(mo.alpha0_negligible(mm)),
-        "activation_time_norm": mo.activation_time_norm(mm),
-        "activation_ratio_beta": mm.beta,
+        "muscle_time_scale_s": time_scale(mm),
+        "max_shortening_velocity_lopt_per_s": max_shortening_velocity_norm(mm),
+        "alpha0_max_deg": math.degrees(max_optimal_pennation(mm)),
+        "alpha0_negligible_deg": math.degrees(negligible_pennation_angle(mm)),
+        "activation_time_norm": activation_time_constant_norm(mm),
+        "activation_ratio_beta": activation_ratio(mm),
         "wing_segment_masses_from_cross_section_kg": mo.wing_segment_masses_from_cross_section(p),
     }
     segments = {

@@ -1,5 +1,7 @@
-"""Derived morphology and constants of the bird: every number the thesis derives from App. A,
-§3.1.2 and chapter 4, as functions of the validated parameters.
+"""Derived morphology of the bird: every number the thesis derives from App. A, §3.1.2 and
+the tendon classes of §4.6, as functions of the validated parameters. (The muscle model's
+derived constants, t_s, ṽ_max, α0_max, τ_act, live with the muscle model in
+:mod:`ibis_pin.muscle`.)
 
 Each function takes :class:`~ibis_pin.params.BirdParams` (or its ``muscle_model`` part) and
 returns SI values. The thesis equation used is named in each docstring.
@@ -11,7 +13,7 @@ import math
 
 import numpy as np
 
-from ibis_pin.params import BirdParams, MuscleModelParams
+from ibis_pin.params import BirdParams
 
 # ----------------------------------------------------------------------- wing planform
 
@@ -164,41 +166,7 @@ def max_lift_to_drag(p: BirdParams) -> float:
     return math.sqrt(wing_disc_area(p) / body_flat_plate_area(p))
 
 
-# ----------------------------------------------------------------------- muscle constants
-
-
-def time_scale(mm: MuscleModelParams) -> float:
-    """Muscle time-scaling parameter t_s = ((√(K+1) − 1)/K)² [s] (thesis §4.2.4: 0.0840 s)."""
-    return ((math.sqrt(mm.K + 1.0) - 1.0) / mm.K) ** 2
-
-
-def max_shortening_velocity_norm(mm: MuscleModelParams) -> float:
-    """Normalised maximum shortening velocity ṽ_max = −1/t_s [l_opt/s] (thesis §4.4.1: −11.9)."""
-    return -1.0 / time_scale(mm)
-
-
-def optimal_power_velocity(mm: MuscleModelParams) -> float:
-    """Load f_v and velocity u of the CE power peak, (√(K+1) − 1)/K [-] (thesis §4.2.4: 0.29)."""
-    return (math.sqrt(mm.K + 1.0) - 1.0) / mm.K
-
-
-def alpha0_max(mm: MuscleModelParams) -> float:
-    """Largest optimal pennation angle α0_max = asin(l̃_min) [rad] (thesis Eq. 4.9: 26.1°)."""
-    return math.asin(mm.l_min_norm)
-
-
-def alpha0_negligible(mm: MuscleModelParams, lam: float | None = None) -> float:
-    """Pennation angle below which pennation is negligible [rad] (thesis Eq. 4.10).
-
-    α0_neg(λ) = asin(sin(acos(1 − λ)) · l̃_min); 7.9° for λ = 0.05.
-    """
-    lam = mm.pennation_negligible_lambda if lam is None else lam
-    return math.asin(math.sin(math.acos(1.0 - lam)) * mm.l_min_norm)
-
-
-def activation_time_norm(mm: MuscleModelParams) -> float:
-    """Dimensionless activation time τ_act = t_act / t_s [-] (thesis Eq. 4.11: 0.1786)."""
-    return mm.t_act_s / time_scale(mm)
+# ----------------------------------------------------------------------- tendon classes
 
 
 def musculotendon_time_norm(l_slack_norm: float | np.ndarray) -> float | np.ndarray:

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ibis_pin.morphology import alpha0_max
+from ibis_pin.muscle.mtu import clip_optimal_pennation
 from ibis_pin.params import MUSCLE_NAMES, BirdParams, MuscleParams
 from ibis_pin.paths import AttachmentTable
 
@@ -81,7 +81,7 @@ def muscle_names(sides: tuple[str, ...] = ("R", "L")) -> tuple[str, ...]:
 
 def clipped_alpha0(p: BirdParams, alpha0: np.ndarray) -> np.ndarray:
     """Optimal pennation clipped to α0_max = asin(l̃_min) [rad] (thesis Eq. 4.9, §4.5)."""
-    return np.minimum(alpha0, alpha0_max(p.muscle_model))
+    return clip_optimal_pennation(alpha0, p.muscle_model)
 
 
 def calibrated_lopt(p: BirdParams, lengths_at_ref: np.ndarray, muscles: tuple[MuscleParams, ...]) -> np.ndarray:

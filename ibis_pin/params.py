@@ -172,11 +172,6 @@ class MuscleModelParams:
     pennation_negligible_lambda: float
     pectoralis_wing_mass_fraction: float
 
-    @property
-    def beta(self) -> float:
-        """β = t_act / t_deact, dimensionless (thesis Eq. 4.16)."""
-        return self.t_act_s / self.t_deact_s
-
 
 @dataclass(frozen=True)
 class MuscleParams:

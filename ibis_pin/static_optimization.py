@@ -179,6 +179,22 @@ def solve_frame_qpsolvers(
     return a, r, "solved"
 
 
+def torque_capacity(
+    moment_arms: np.ndarray, f_active: np.ndarray, f_passive: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Largest positive and negative torque each joint could get from the muscles alone,
+    every muscle free to choose a ∈ [0, 1] for that joint only (coupling ignored) [N m].
+
+    :param moment_arms: (k × n × m) [m]; ``f_active``, ``f_passive`` (k × m) [N].
+    :returns: ``(tau_max, tau_min)``, each (k × n). A torque outside this band can only
+        come from the reserves, whatever their weight.
+    """
+    passive = np.einsum("knm,km->kn", moment_arms, f_passive)
+    push = np.einsum("knm,km->kn", np.maximum(moment_arms, 0.0), f_active)
+    pull = np.einsum("knm,km->kn", np.minimum(moment_arms, 0.0), f_active)
+    return passive + push, passive + pull
+
+
 @dataclass
 class StaticOptimizationResult:
     """Static optimisation over a sequence of frames for one or both wings.
@@ -202,6 +218,7 @@ class StaticOptimizationResult:
     a_min: float
     solver: str = "osqp"
     warnings: list[str] = field(default_factory=list)
+    _wing_columns: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list, repr=False)
 
     def torque_residual(self) -> np.ndarray:
         """|R F + r − τ| per frame and joint (k × n) [N m]: 0 up to round-off."""
@@ -234,6 +251,18 @@ class StaticOptimizationResult:
             name: {"lower": int(lo), "upper": int(up)}
             for name, lo, up in zip(self.muscles, lower, upper, strict=True)
         }
+
+    def infeasible_fraction(self, f_active: np.ndarray, f_passive: np.ndarray) -> dict[str, float]:
+        """Per joint: fraction of frames whose τ lies outside :func:`torque_capacity` [-]."""
+        hi, lo = [], []
+        for rows, cols in self._wing_columns:
+            h, l = torque_capacity(self.moment_arms[:, rows][:, :, cols], f_active[:, cols], f_passive[:, cols])
+            hi.append((rows, h))
+            lo.append((rows, l))
+        outside = np.zeros(self.tau.shape, dtype=bool)
+        for (rows, h), (_, l) in zip(hi, lo, strict=True):
+            outside[:, rows] = (self.tau[:, rows] > h + 1e-12) | (self.tau[:, rows] < l - 1e-12)
+        return dict(zip(self.joints, outside.mean(axis=0).tolist(), strict=True))
 
     def failures(self) -> int:
         """Number of QPs that did not end solved."""
@@ -310,6 +339,7 @@ def solve_sequence(
         solve_time_s=times,
         a_min=a_min,
         solver=solver,
+        _wing_columns=[(np.asarray(r), np.asarray(c)) for r, c in wing_columns],
     )
     if out.failures():
         out.warnings.append(f"{out.failures()} QP(s) did not solve; muscles set to a_min, torque to reserves")

@@ -54,3 +54,10 @@ def test_console_script_installed():
     res = subprocess.run(cmd + ["info", "--json"], capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
     assert json.loads(res.stdout)["nv"] == 20
+
+
+def test_muscle_curves_command(tmp_path):
+    assert main(["muscle-curves", "--out", str(tmp_path)]) == 0
+    for name in ("force_length.csv", "force_velocity.csv", "activation.csv"):
+        assert (tmp_path / name).exists()
+    assert len(list(tmp_path.glob("*.png"))) >= 10

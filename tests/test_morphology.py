@@ -63,26 +63,6 @@ def test_max_lift_to_drag(params):
     assert mo.max_lift_to_drag(params) == pytest.approx(23.09, rel=3e-3)
 
 
-def test_muscle_time_constants(params):
-    mm = params.muscle_model
-    # thesis §4.2.4: t_s = 0.0840 s
-    assert mo.time_scale(mm) == pytest.approx(0.0840, abs=5e-5)
-    # thesis §4.4.1: v_max = -11.9 l_opt/s
-    assert mo.max_shortening_velocity_norm(mm) == pytest.approx(-11.9, abs=5e-3)
-    # thesis §4.2.4: power peak at f_v = u = 0.29
-    assert mo.optimal_power_velocity(mm) == pytest.approx(0.29, abs=5e-3)
-    # thesis Eq. 4.11: tau_act = 0.1786 (0.015 / 0.0840; unrounded t_s gives 0.1785)
-    assert mo.activation_time_norm(mm) == pytest.approx(0.1786, abs=2e-4)
-
-
-def test_pennation_limits(params):
-    mm = params.muscle_model
-    # thesis Eq. 4.9: alpha0_max = 26.1 deg
-    assert math.degrees(mo.alpha0_max(mm)) == pytest.approx(26.1, abs=0.05)
-    # thesis Eq. 4.10: alpha0_neg(lambda = 0.05) = 7.9 deg
-    assert math.degrees(mo.alpha0_negligible(mm, 0.05)) == pytest.approx(7.9, abs=0.05)
-
-
 def test_tendon_classes(params):
     # thesis Eq. 4.13 / §4.6: EMR and ECU are the only intermediate tendons, the rest very short
     classes = {m.name: mo.tendon_class(m.l_slack_norm) for m in params.muscles}
