@@ -33,7 +33,7 @@ from ibis_pin.muscle.curves import (
 )
 from ibis_pin.muscle.mtu import clip_optimal_pennation
 from ibis_pin.params import MuscleModelParams
-from ibis_pin.paths import attachment_geometry
+from ibis_pin.paths import attachment_geometry_batch
 from ibis_pin.static_optimization import QPWeights, StaticOptimizationResult, solve_sequence
 
 
@@ -52,14 +52,8 @@ def path_history(bird: Bird, q: np.ndarray, v: np.ndarray) -> PathHistory:
     q, v = np.atleast_2d(q), np.atleast_2d(v)
     if q.shape[0] != v.shape[0]:
         raise ParameterError("v", f"has {v.shape[0]} samples, q has {q.shape[0]}")
-    k, m = q.shape[0], len(bird.muscles)
-    lengths, rates = np.empty((k, m)), np.empty((k, m))
-    arms = np.empty((k, bird.nv, m))
-    table = bird.muscles.attachments
-    for f in range(k):  # one Pinocchio pass per sample; vectorised over muscles inside
-        g = attachment_geometry(bird.model, bird.data, table, q[f], v[f])
-        lengths[f], rates[f], arms[f] = g.lengths, g.velocities, g.moment_arms
-    return PathHistory(lengths, rates, arms)
+    g = attachment_geometry_batch(bird.model, bird.data, bird.muscles.attachments, q, v)
+    return PathHistory(g.lengths, g.velocities, g.moment_arms)
 
 
 @dataclass(frozen=True)

@@ -77,13 +77,72 @@ class AttachmentTable:
         )
 
 
-def _skew_apply(r: np.ndarray, j_ang: np.ndarray) -> np.ndarray:
-    """[r]× J_ang for stacks: r (m × 3), J_ang (m × 3 × nv) → (m × 3 × nv)."""
-    out = np.empty_like(j_ang)
-    out[:, 0] = r[:, 1, None] * j_ang[:, 2] - r[:, 2, None] * j_ang[:, 1]
-    out[:, 1] = r[:, 2, None] * j_ang[:, 0] - r[:, 0, None] * j_ang[:, 2]
-    out[:, 2] = r[:, 0, None] * j_ang[:, 1] - r[:, 1, None] * j_ang[:, 0]
-    return out
+def _check_inputs(model: pin.Model, q: np.ndarray, v: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
+    q = np.atleast_2d(np.asarray(q, dtype=float))
+    if q.shape[1:] != (model.nq,) or not np.all(np.isfinite(q)):
+        raise ParameterError("q", f"must be a finite vector of length nq = {model.nq}, got shape {q.shape}")
+    if v is not None:
+        v = np.atleast_2d(np.asarray(v, dtype=float))
+        if v.shape != (q.shape[0], model.nv) or not np.all(np.isfinite(v)):
+            raise ParameterError("v", f"must be a finite vector of length nv = {model.nv}, got shape {v.shape}")
+    return q, v
+
+
+def attachment_geometry_batch(
+    model: pin.Model,
+    data: pin.Data,
+    table: AttachmentTable,
+    q: np.ndarray,
+    v: np.ndarray | None = None,
+) -> MuscleGeometry:
+    """Straight-line muscle geometry at k configurations at once (arrays gain a leading k axis).
+
+    :param q: configurations (k × nq) [m, rad].
+    :param v: velocities (k × nv) [m/s, rad/s]; ``None`` gives zero length rates.
+    :returns: :class:`MuscleGeometry` with ``lengths`` (k × m), ``moment_arms`` (k × nv × m), …
+
+    One Pinocchio pass per configuration gathers the placements and Jacobians of the few
+    attachment joints; the rest is numpy over (k × m). With the joint Jacobian J = [J_v; J_ω]
+    at the joint origin (world axes), a point at r from it has J_p = J_v − [r]× J_ω, so
+    uᵀ J_p = [u; r × u]ᵀ J: ∂l/∂q = [u; r_o × u]ᵀ J_o − [u; r_i × u]ᵀ J_i.
+    """
+    q, v = _check_inputs(model, q, v)
+    k, nj = q.shape[0], len(table.joints)
+    rot = np.empty((k, nj, 3, 3))
+    pos = np.empty((k, nj, 3))
+    jac = np.empty((k, nj, 6, model.nv))
+    joints = [int(j) for j in table.joints]
+    for f in range(k):
+        pin.computeJointJacobians(model, data, q[f])  # also runs forward kinematics
+        for s, j in enumerate(joints):
+            placement = data.oMi[j]
+            rot[f, s] = placement.rotation
+            pos[f, s] = placement.translation
+            jac[f, s] = pin.getJointJacobian(model, data, j, pin.LOCAL_WORLD_ALIGNED)
+
+    o, i = table.origin_slot, table.insertion_slot
+    r_o = np.einsum("kmij,mj->kmi", rot[:, o], table.origin_local)  # origin − its joint origin
+    r_i = np.einsum("kmij,mj->kmi", rot[:, i], table.insertion_local)
+    p_o = pos[:, o] + r_o
+    p_i = pos[:, i] + r_i
+    d = p_o - p_i
+    lengths = np.linalg.norm(d, axis=-1)
+    if np.any(lengths <= 0.0):
+        bad = int(np.argmin(lengths.min(axis=0)))
+        raise ParameterError("q", f"muscle {bad} has zero length: origin and insertion coincide")
+    u = d / lengths[..., None]
+    w_o = np.concatenate([u, np.cross(r_o, u)], axis=-1)  # (k, m, 6)
+    w_i = np.concatenate([u, np.cross(r_i, u)], axis=-1)
+    dl_dq = np.einsum("kmc,kmcn->kmn", w_o, jac[:, o]) - np.einsum("kmc,kmcn->kmn", w_i, jac[:, i])  # SPEC §5
+    velocities = np.einsum("kmn,kn->km", dl_dq, v) if v is not None else np.zeros_like(lengths)
+    return MuscleGeometry(
+        lengths=lengths,
+        velocities=velocities,
+        moment_arms=-np.swapaxes(dl_dq, 1, 2),
+        directions=u,
+        origins_world=p_o,
+        insertions_world=p_i,
+    )
 
 
 def attachment_geometry(
@@ -93,53 +152,23 @@ def attachment_geometry(
     q: np.ndarray,
     v: np.ndarray | None = None,
 ) -> MuscleGeometry:
-    """Straight-line muscle geometry at (q, v) for the attachments in ``table``.
+    """Straight-line muscle geometry at one configuration (q (nq,), v (nv,) or None).
 
-    :param q: configuration (nq,) [m, rad].
-    :param v: generalised velocity (nv,) [m/s, rad/s]; ``None`` gives zero length rates.
+    See :func:`attachment_geometry_batch`; the arrays lose their leading axis.
     """
-    q = np.asarray(q, dtype=float)
-    if q.shape != (model.nq,) or not np.all(np.isfinite(q)):
-        raise ParameterError("q", f"must be a finite vector of length nq = {model.nq}, got shape {q.shape}")
-    if v is not None:
-        v = np.asarray(v, dtype=float)
-        if v.shape != (model.nv,) or not np.all(np.isfinite(v)):
-            raise ParameterError("v", f"must be a finite vector of length nv = {model.nv}, got shape {v.shape}")
-    pin.computeJointJacobians(model, data, q)  # also runs forward kinematics
-    rot = np.array([data.oMi[int(j)].rotation for j in table.joints])  # (k, 3, 3)
-    pos = np.array([data.oMi[int(j)].translation for j in table.joints])  # (k, 3)
-    jac = np.array(
-        [pin.getJointJacobian(model, data, int(j), pin.LOCAL_WORLD_ALIGNED) for j in table.joints]
-    )  # (k, 6, nv): linear velocity of the joint origin, angular velocity, world axes
-
-    r_o = np.einsum("mij,mj->mi", rot[table.origin_slot], table.origin_local)  # origin − joint origin
-    r_i = np.einsum("mij,mj->mi", rot[table.insertion_slot], table.insertion_local)
-    p_o = pos[table.origin_slot] + r_o
-    p_i = pos[table.insertion_slot] + r_i
-    j_o = jac[table.origin_slot, :3] - _skew_apply(r_o, jac[table.origin_slot, 3:])
-    j_i = jac[table.insertion_slot, :3] - _skew_apply(r_i, jac[table.insertion_slot, 3:])
-
-    d = p_o - p_i
-    lengths = np.linalg.norm(d, axis=1)
-    if np.any(lengths <= 0.0):
-        bad = int(np.argmin(lengths))
-        raise ParameterError("q", f"muscle {bad} has zero length: origin and insertion coincide")
-    u = d / lengths[:, None]
-    dl_dq = np.einsum("mi,min->mn", u, j_o - j_i)  # (m, nv), SPEC §5
-    velocities = dl_dq @ v if v is not None else np.zeros_like(lengths)
-    return MuscleGeometry(
-        lengths=lengths,
-        velocities=velocities,
-        moment_arms=-dl_dq.T,
-        directions=u,
-        origins_world=p_o,
-        insertions_world=p_i,
-    )
+    if np.ndim(q) != 1:
+        raise ParameterError("q", f"must be a finite vector of length nq = {model.nq}, got shape {np.shape(q)}")
+    g = attachment_geometry_batch(model, data, table, q, v)
+    return MuscleGeometry(*(getattr(g, f)[0] for f in g.__dataclass_fields__))
 
 
 def muscle_geometry(bird: Bird, q: np.ndarray, v: np.ndarray | None = None) -> MuscleGeometry:
     """Lengths [m], length rates [m/s] and moment arms (nv × m) of all of ``bird``'s muscles.
 
-    Muscle order is ``bird.muscles.names``. Uses ``bird.data`` as scratch space.
+    ``q`` (nq,) and ``v`` (nv,) give one configuration; (k × nq) and (k × nv) give k at once,
+    with a leading k axis on every output. Muscle order is ``bird.muscles.names``. Uses
+    ``bird.data`` as scratch space.
     """
+    if np.ndim(q) == 2:
+        return attachment_geometry_batch(bird.model, bird.data, bird.muscles.attachments, q, v)
     return attachment_geometry(bird.model, bird.data, bird.muscles.attachments, q, v)

@@ -163,12 +163,13 @@ def solve_frame_qpsolvers(
         raise ParameterError("solver", f"{solver!r} is not installed; available: {qpsolvers.available_solvers}")
     check_frame(moment_arms, f_active, f_passive, tau)
     n, m = moment_arms.shape
-    P = sp.diags(np.concatenate([np.full(m, 2.0), 2.0 * weights.reserve_diagonal(n)])).tocsc()
-    A = sp.hstack([sp.csc_matrix(moment_arms * f_active[None, :]), sp.eye(n)]).tocsc()
+    scale = weights.reserve_reference_N_m / np.sqrt(weights.reserve_weight)  # r = scale · ρ, as WingQP
+    P = sp.diags(np.full(m + n, 2.0)).tocsc()
+    A = sp.hstack([sp.csc_matrix(moment_arms * f_active[None, :]), scale * sp.eye(n)]).tocsc()
     b = tau - moment_arms @ f_passive
     lb = np.concatenate([np.full(m, a_min), np.full(n, -np.inf)])
     ub = np.concatenate([np.ones(m), np.full(n, np.inf)])
-    kwargs = dict(eps_abs=1e-10, eps_rel=1e-10, polishing=True, max_iter=20000) if solver == "osqp" else {}
+    kwargs = dict(eps_abs=1e-10, eps_rel=1e-10, polishing=True, max_iter=100000) if solver == "osqp" else {}
     with warnings.catch_warnings():  # qpsolvers calls OSQP.solve() without raise_error
         warnings.filterwarnings("ignore", "The default value of raise_error", PendingDeprecationWarning)
         x = qpsolvers.solve_qp(P, np.zeros(m + n), A=A, b=b, lb=lb, ub=ub, solver=solver, **kwargs)
@@ -177,22 +178,6 @@ def solve_frame_qpsolvers(
     a = np.clip(x[:m], a_min, 1.0)
     r = b - (moment_arms * f_active[None, :]) @ a
     return a, r, "solved"
-
-
-def torque_capacity(
-    moment_arms: np.ndarray, f_active: np.ndarray, f_passive: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Largest positive and negative torque each joint could get from the muscles alone,
-    every muscle free to choose a ∈ [0, 1] for that joint only (coupling ignored) [N m].
-
-    :param moment_arms: (k × n × m) [m]; ``f_active``, ``f_passive`` (k × m) [N].
-    :returns: ``(tau_max, tau_min)``, each (k × n). A torque outside this band can only
-        come from the reserves, whatever their weight.
-    """
-    passive = np.einsum("knm,km->kn", moment_arms, f_passive)
-    push = np.einsum("knm,km->kn", np.maximum(moment_arms, 0.0), f_active)
-    pull = np.einsum("knm,km->kn", np.minimum(moment_arms, 0.0), f_active)
-    return passive + push, passive + pull
 
 
 @dataclass
