@@ -35,6 +35,41 @@ def _cmd_muscle_curves(args: argparse.Namespace) -> int:
     return 0
 
 
+def _progress(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
+
+
+def _cmd_flight(args: argparse.Namespace) -> int:
+    from ibis_pin.flight_job import run_flight
+
+    summary = run_flight(
+        speed_m_s=args.speed,
+        frequency_hz=args.frequency,
+        cycles=args.cycles,
+        trim=not args.no_trim,
+        params=args.params,
+        out_dir=args.out,
+        progress=_progress,
+        html=not args.no_html,
+    )
+    v = summary["mean_velocity_m_s"]
+    print(
+        f"{'trimmed' if summary['trimmed'] else 'open-loop'} flight at {summary['speed_target_m_s']:g} m/s: "
+        f"mean velocity ({v[0]:.4f}, {v[1]:.4f}, {v[2]:.4f}) m/s, aero power {summary['aero_power_W']:.2f} W"
+        + (f", metabolic power {summary['metabolic_power_W']:.1f} W" if "metabolic_power_W" in summary else "")
+    )
+    print(f"results in {args.out}")
+    return 0
+
+
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from ibis_pin.replay import replay_from_results
+
+    path = replay_from_results(args.results_dir, out=args.out, params=args.params)
+    print(f"wrote {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``ibis-pin``."""
     parser = argparse.ArgumentParser(
@@ -57,6 +92,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--params", type=Path, default=None, help="parameter file (default: Northern Bald Ibis)")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.set_defaults(func=_cmd_muscle_curves)
+
+    p = sub.add_parser("flight", help="level flapping flight: trim, fly, muscles, energy, figures, replay")
+    p.add_argument("--speed", type=float, required=True, help="mean forward speed V [m/s]")
+    p.add_argument("--frequency", type=float, default=None, help="flapping frequency [Hz] (default: parameter file)")
+    p.add_argument("--cycles", type=int, default=5, help="wingbeats flown after the trim (default 5)")
+    p.add_argument("--no-trim", action="store_true", help="fly the parameter file's gait open loop")
+    p.add_argument("--no-html", action="store_true", help="do not write replay.html")
+    p.add_argument("--params", type=Path, default=None, help="parameter file (default: Northern Bald Ibis)")
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.set_defaults(func=_cmd_flight)
+
+    p = sub.add_parser("replay", help="rebuild replay.html from a results folder's timeseries.csv")
+    p.add_argument("results_dir", type=Path, help="folder written by `ibis-pin flight` or `simulate`")
+    p.add_argument("--out", type=Path, default=None, help="HTML file (default RESULTS_DIR/replay.html)")
+    p.add_argument("--params", type=Path, default=None, help="parameter file (default: Northern Bald Ibis)")
+    p.set_defaults(func=_cmd_replay)
     return parser
 
 

@@ -180,6 +180,22 @@ def solve_frame_qpsolvers(
     return a, r, "solved"
 
 
+def torque_capacity(
+    moment_arms: np.ndarray, f_active: np.ndarray, f_passive: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Largest positive and negative torque each joint could get from the muscles alone,
+    every muscle free to choose a ∈ [0, 1] for that joint only (coupling ignored) [N m].
+
+    :param moment_arms: (k × n × m) [m]; ``f_active``, ``f_passive`` (k × m) [N].
+    :returns: ``(tau_max, tau_min)``, each (k × n). A torque outside this band can only
+        come from the reserves, whatever their weight.
+    """
+    passive = np.einsum("knm,km->kn", moment_arms, f_passive)
+    push = np.einsum("knm,km->kn", np.maximum(moment_arms, 0.0), f_active)
+    pull = np.einsum("knm,km->kn", np.minimum(moment_arms, 0.0), f_active)
+    return passive + push, passive + pull
+
+
 @dataclass
 class StaticOptimizationResult:
     """Static optimisation over a sequence of frames for one or both wings.

@@ -24,3 +24,14 @@ def params_text() -> str:
 def bird():
     """Default bird, Euler floating base, calibrated muscles."""
     return load_bird()
+
+
+@pytest.fixture(scope="session")
+def trimmed_15(bird):
+    """Trimmed periodic level flight at 15 m/s and one wingbeat of it, 200 samples."""
+    from ibis_pin.flight import fly
+    from ibis_pin.trim import trim
+
+    tr = trim(bird, 15.0)
+    flight = fly(bird, tr.gait, tr.v0, cycles=1, setup=tr.setup, q0_free=tr.q0, samples_per_cycle=200)
+    return tr, flight

@@ -138,3 +138,17 @@ def test_bad_frame_is_a_clear_error():
         ActiveSetWingQP(7, 10, WEIGHTS, 0.01).solve(R, f_iso, np.zeros(10), np.full(7, np.nan))
     with pytest.raises(ParameterError, match="solver"):
         solve_frame_qpsolvers(R, f_iso, np.zeros(10), np.zeros(7), WEIGHTS, 0.01, solver="nope")
+
+
+def test_torque_capacity_bounds_what_muscles_produce():
+    # property: any activation in [0, 1] gives a torque inside the single-joint capacity band
+    from ibis_pin.static_optimization import torque_capacity
+
+    rng, R, f_iso = frame(12)
+    fp = np.abs(rng.normal(size=10))
+    hi, lo = torque_capacity(R[None], f_iso[None], fp[None])
+    for _ in range(200):
+        a = rng.uniform(0.0, 1.0, size=10)
+        tau = R @ (a * f_iso + fp)
+        assert np.all(tau <= hi[0] + 1e-12) and np.all(tau >= lo[0] - 1e-12)
+    np.testing.assert_allclose(hi[0], R @ fp + np.maximum(R, 0) @ f_iso)

@@ -1,0 +1,81 @@
+"""Benchmark of the inverse-dynamics pipeline on the trimmed 15 m/s wingbeat at 1 ms sampling.
+
+Prints (never asserts):
+- frames per second of the whole pipeline per sample: hybrid dynamics with aerodynamics
+  (joint torques), muscle geometry, rigid-tendon fibre state and both wing QPs;
+- the time of each stage per frame;
+- µs per wing QP: persistent warm-started OSQP (default), exact warm-started active set, and
+  ``qpsolvers.solve_qp`` from scratch each frame.
+
+Run:  python benchmarks/bench_inverse.py
+Targets (issue 5, 2-core machine): >= 5,000 frames/s pipeline, <= 50 µs per wing QP.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+import ibis_pin
+from ibis_pin.flight import HybridDynamics, fly
+from ibis_pin.inverse import path_history, rigid_tendon_fibre_state
+from ibis_pin.static_optimization import QPWeights, solve_sequence
+from ibis_pin.trim import trim
+
+
+def main() -> None:
+    bird = ibis_pin.load_bird()
+    tr = trim(bird, 15.0)
+    period = tr.gait.period_s
+    n = int(round(period / 1e-3))  # 1 ms sampling
+    flight = fly(bird, tr.gait, tr.v0, cycles=1, setup=tr.setup, q0_free=tr.q0, samples_per_cycle=n)
+    t, q, v = flight.t[:n], flight.q[:n], flight.v[:n]
+    free = [bird.v_index[d] for d in flight.free_dofs]
+
+    dyn = HybridDynamics(bird, tr.gait, tr.setup)
+    t0 = time.perf_counter()
+    tau = np.array([dyn.instant(tk, q[k, free], v[k, free]).tau for k, tk in enumerate(t)])
+    t_dyn = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    paths = path_history(bird, q, v)
+    t_geo = time.perf_counter() - t0
+
+    ms, mm = bird.muscles, bird.params.muscle_model
+    t0 = time.perf_counter()
+    fibres = rigid_tendon_fibre_state(paths.lengths, paths.velocities, ms.f_iso, ms.l_opt, ms.l_slack_norm,
+                                      ms.alpha0, mm)
+    t_fib = time.perf_counter() - t0
+
+    rows = bird.wing_v_indices()
+    sp = bird.params.static_optimization
+    weights = QPWeights(sp.reserve_weight, sp.reserve_reference_N_m)
+    nj = len(bird.wing_joints("R"))
+    cols = [(np.arange(nj), ms.side("R")), (np.arange(nj, 2 * nj), ms.side("L"))]
+    joints = [j for s in ("R", "L") for j in bird.wing_joints(s)]
+    qp_times = {}
+    results = {}
+    for solver in ("osqp-persistent", "active-set", "osqp"):
+        t0 = time.perf_counter()
+        res = solve_sequence(paths.moment_arms[:, rows, :], fibres.f_active, fibres.f_passive, tau[:, rows], weights,
+                             mm.a_min, joints, list(ms.names), cols, solver=solver)
+        qp_times[solver] = time.perf_counter() - t0
+        results[solver] = res
+
+    print(f"trimmed 15 m/s wingbeat, {n} frames at 1 ms, {bird.nv} DOF, {len(ms)} muscles")
+    for label, total in (("dynamics + aero", t_dyn), ("muscle geometry", t_geo), ("fibre state", t_fib)):
+        print(f"  {label:28s} {total / n * 1e6:9.1f} µs/frame")
+    for solver, total in qp_times.items():
+        r = results[solver]
+        print(f"  QPs ({solver:16s})      {total / n * 1e6:9.1f} µs/frame  -> {r.mean_solve_us():8.1f} µs per wing QP"
+              f"  (failures {r.failures()})")
+    for solver in ("osqp-persistent", "active-set"):
+        total = t_dyn + t_geo + t_fib + qp_times[solver]
+        print(f"pipeline with {solver:16s}: {n / total:8.0f} frames/s (target >= 5000)")
+    diff = np.abs(results["osqp-persistent"].activations - results["active-set"].activations).max()
+    print(f"max |a_osqp - a_active_set| = {diff:.2e}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,63 @@
+"""Inverse dynamics of level flight, the analysis to copy: trimmed 15 m/s flight → joint
+torques → muscle forces and activations (static optimisation) → work per muscle per
+wingbeat, reserves, cost of transport, with figures.
+
+Run:  python examples/inverse_dynamics_analysis.py [OUTPUT_DIR]
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+import ibis_pin
+from ibis_pin.flight import fly
+from ibis_pin.inverse import muscle_summary, static_optimization
+from ibis_pin.plots_inverse import inverse_figures
+from ibis_pin.results import save_figure
+from ibis_pin.trim import trim
+
+out_dir = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(tempfile.mkdtemp(prefix="ibis_pin_"))
+speed = 15.0  # m/s
+
+# 1. The bird, and a periodic level flight at 15 m/s (A_sx, q0_sy and the initial velocity solved).
+bird = ibis_pin.load_bird()
+tr = trim(bird, speed)
+print(f"trimmed at {speed} m/s: {tr.parameters_deg()} (residual {tr.residual_norm:.1e})")
+
+# 2. One wingbeat with the joint torques of the prescribed wings (hybrid dynamics).
+flight = fly(bird, tr.gait, tr.v0, cycles=1, setup=tr.setup, q0_free=tr.q0, samples_per_cycle=200)
+k = len(flight.t) - 1  # whole wingbeat, endpoint excluded
+
+# 3. Static optimisation: per wing and sample, min Σa² + w_r Σ(r/r_ref)² with τ = R F(a) + r.
+inv = static_optimization(bird, flight.t[:k], flight.q[:k], flight.v[:k], flight.tau[:k], flight.period_s,
+                          solver="active-set")
+summary = muscle_summary(inv, bird.params, speed, bird.total_mass())
+
+# 4. Work per muscle per wingbeat (right wing; the left mirrors it).
+pos, neg = inv.work_per_cycle()
+print("muscle   peak F [N]  peak a   +work [J]  -work [J]")
+for i in bird.muscles.side("R"):
+    name = inv.muscle_names[i]
+    print(f"  {name:6s} {np.abs(inv.forces[:, i]).max():9.2f} {inv.activations[:, i].max():7.3f}"
+          f" {pos[i]:10.4f} {neg[i]:10.4f}")
+
+# 5. Reserves: the torque the muscles cannot produce, and how it compares with the joint torque.
+print("joint          reserve ratio  outside muscle capacity")
+outside = summary["muscles"]["torque_outside_muscle_capacity_fraction"]
+for joint, ratio in summary["reserve_torque_ratio"].items():
+    if joint.endswith("_R"):
+        print(f"  {joint:14s} {ratio:8.3f} {outside[joint]:12.2f}")
+
+# 6. Energy: the balance between joint, muscle and reserve power, and the cost of transport.
+bal = summary["muscles"]["power_balance_W"]
+print(f"joint power {bal['joint']:.2f} W = CE {bal['ce']:.2f} + PE {bal['pe']:.2f} + BE {bal['be']:.2f}"
+      f" + reserves {bal['reserve']:.2f} W (identity residual {bal['identity_residual']:.1e} W)")
+print(f"muscle positive work {summary['muscle_positive_work_J_per_cycle']:.3f} J per wingbeat, "
+      f"metabolic power {summary['metabolic_power_W']:.1f} W, cost of transport {summary['cost_of_transport']:.3f}")
+
+for stem, fig in inverse_figures(inv).items():
+    print(f"wrote {save_figure(fig, out_dir / f'{stem}.png')}")

@@ -1,0 +1,300 @@
+"""Quasi-steady blade-element aerodynamics of the flapping wings (thesis §3.1.1, SPEC §6).
+
+Each wing segment (arm, forearm, hand of both wings) is cut into spanwise strips of equal
+width. A strip's force acts at its quarter-chord point, which lies on the segment's y axis
+(the lifting line, SPEC §2). Per strip k, all vectors in the earth frame:
+
+- air velocity seen by the strip: u_k = w − (v_o + ω × r_k), with the segment frame's origin
+  velocity v_o and angular velocity ω from Pinocchio (``LOCAL_WORLD_ALIGNED``) and the wind w;
+  the spanwise component is removed, u⊥ = u − (u·ŝ) ŝ (ŝ = segment y axis);
+- angle of attack in the chord plane: α = atan2(−u⊥·n̂, −u⊥·ĉ) (ĉ = chord axis x towards the
+  leading edge, n̂ = segment z axis, ventral), so a nose-up wing in still-air forward flight
+  has α > 0;
+- drag along the local flow, D = q S C_D(α, Re) û, lift perpendicular to it and to the span,
+  L = q S C_L(α, Re) (û × ŝ), with q = ½ ρ ‖u⊥‖², S = strip area (width × chord at the strip
+  centre: exact for the linear chord of a segment), Re = ‖u⊥‖ c / ν.
+
+The polar is :class:`~ibis_pin.aero.polar.Polar`; body drag (§3.1.2) is added at the body CoG
+(:mod:`ibis_pin.aero.body_drag`). The loads are returned per strip, in total (forces [N] and
+moments [N m] about the body CoG, earth frame) and as Pinocchio ``fext``: one spatial force
+per joint, expressed in that joint's frame, as ``pin.rnea``/``pin.aba`` expect.
+
+Everything is vectorised over strips: one ``forwardKinematics`` + ``updateFramePlacements``
+per evaluation and a fixed number (7) of frame look-ups, never a loop over strips.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ibis_pin.aero.polar import Polar
+from ibis_pin.exceptions import ParameterError
+from ibis_pin.morphology import body_flat_plate_area, segment_chords, segment_lengths
+
+#: Wing segments in strip order, proximal to distal.
+WING_SEGMENTS = ("arm", "forearm", "hand")
+#: Sides in strip order. The right wing extends along +y of its segment frames, the left
+#: wing (mirror image, SPEC §2) along −y.
+STRIP_SIDES = ("R", "L")
+BODY_FRAME = "body"
+
+
+def cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (n, 3) arrays (``np.cross`` without its per-call overhead)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0), axis=-1)
+
+
+@dataclass(frozen=True)
+class StripLayout:
+    """Constant strip geometry of both wings.
+
+    Strips are ordered right arm, right forearm, right hand, then the left wing likewise.
+
+    :param frame_names: the 6 segment frames (``arm_R`` … ``hand_L``).
+    :param segment_of_strip: index into ``frame_names`` of each strip's segment, shape (n,).
+    :param side_of_strip: +1 right wing, −1 left wing, shape (n,).
+    :param point_in_segment_m: quarter-chord point of each strip in its segment frame [m], (n, 3).
+    :param chord_m: chord at the strip centre [m], (n,).
+    :param width_m: spanwise width [m], (n,).
+    :param segment_starts: first strip index of each segment, (6,) (for ``np.add.reduceat``).
+    """
+
+    frame_names: tuple[str, ...]
+    segment_of_strip: np.ndarray
+    side_of_strip: np.ndarray
+    point_in_segment_m: np.ndarray
+    chord_m: np.ndarray
+    width_m: np.ndarray
+    segment_starts: np.ndarray
+
+    @property
+    def n_strips(self) -> int:
+        """Number of strips (both wings)."""
+        return int(self.chord_m.size)
+
+    @property
+    def area_m2(self) -> np.ndarray:
+        """Strip planform areas S_k = width × chord [m²], (n,)."""
+        return self.width_m * self.chord_m
+
+    @classmethod
+    def from_params(cls, p) -> StripLayout:
+        """Strips from the planform of App. A: lengths l_A, l_F, l_H and chords c1…c4 (linear
+        along each segment), strip counts ``aero.strips_arm/forearm/hand``."""
+        lengths = segment_lengths(p)
+        chords = segment_chords(p)
+        counts = {"arm": p.aero.strips_arm, "forearm": p.aero.strips_forearm, "hand": p.aero.strips_hand}
+        names, seg, side, pts, chord, width, starts = [], [], [], [], [], [], []
+        for side_name, sign in zip(STRIP_SIDES, (1.0, -1.0), strict=True):
+            for s in WING_SEGMENTS:
+                k = len(names)
+                names.append(f"{s}_{side_name}")
+                starts.append(len(chord))
+                n, length = counts[s], lengths[s]
+                c_root, c_tip = chords[s]
+                centres = (np.arange(n) + 0.5) * length / n
+                seg += [k] * n
+                side += [sign] * n
+                pts += [(0.0, sign * y, 0.0) for y in centres]
+                chord += list(c_root + (c_tip - c_root) * centres / length)
+                width += [length / n] * n
+        arrays = [np.asarray(a, dtype=float) for a in (side, pts, chord, width)]
+        for a in arrays:
+            a.setflags(write=False)
+        seg_arr, starts_arr = np.asarray(seg, dtype=int), np.asarray(starts, dtype=int)
+        seg_arr.setflags(write=False)
+        starts_arr.setflags(write=False)
+        return cls(tuple(names), seg_arr, arrays[0], arrays[1], arrays[2], arrays[3], starts_arr)
+
+
+@dataclass(frozen=True)
+class AeroLoads:
+    """Aerodynamic loads at one instant. Vectors in the earth frame.
+
+    Per strip (n strips, :class:`StripLayout` order): ``points_m`` quarter-chord points [m];
+    ``air_velocity_m_s`` u⊥, air velocity relative to the strip without its spanwise part
+    [m/s]; ``airspeed_m_s`` ‖u⊥‖ [m/s]; ``alpha_rad`` angle of attack [rad]; ``cl``, ``cd``
+    [-]; ``lift_N``, ``drag_N``, ``force_N`` [N].
+
+    Totals: ``wing_force_N`` (both wings), ``wing_force_right_N``, ``wing_force_left_N``,
+    ``body_drag_N`` [N]; ``force_N`` = wings + body [N]; ``moment_N_m`` about the body CoG
+    [N m]; ``power_W`` = Σ F·v, the power of the aerodynamic forces on the bird [W] (negative
+    when the bird does work on the air). ``fext``: one ``pin.Force`` per joint in its frame.
+    """
+
+    points_m: np.ndarray
+    air_velocity_m_s: np.ndarray
+    airspeed_m_s: np.ndarray
+    alpha_rad: np.ndarray
+    cl: np.ndarray
+    cd: np.ndarray
+    lift_N: np.ndarray
+    drag_N: np.ndarray
+    force_N: np.ndarray
+    wing_force_N: np.ndarray
+    wing_force_right_N: np.ndarray
+    wing_force_left_N: np.ndarray
+    body_drag_N: np.ndarray
+    moment_N_m: np.ndarray
+    power_W: float
+    fext: pin.StdVec_Force
+
+
+class BladeElementModel:
+    """Blade-element aerodynamics of a :class:`~ibis_pin.model.Bird` (SPEC §6).
+
+    Holds constant data (strip layout, polar, air properties) and its own Pinocchio
+    ``Data`` as scratch space: one instance per thread.
+
+    :param bird: the bird (its ``model``, ``params`` and frames ``arm_R`` … ``hand_L``, ``body``).
+    :param polar: section polar; default :meth:`Polar.from_params`.
+    :param body_drag: include the §3.1.2 body drag.
+    """
+
+    def __init__(self, bird, polar: Polar | None = None, body_drag: bool = True):
+        p = bird.params
+        self.model = bird.model
+        self.data = bird.model.createData()
+        self.polar = Polar.from_params(p) if polar is None else polar
+        self.layout = StripLayout.from_params(p)
+        self.air_density_kg_m3 = p.environment.air_density_kg_m3
+        self.kinematic_viscosity_m2_s = p.environment.kinematic_viscosity_m2_s
+        self.flat_plate_area_m2 = body_flat_plate_area(p) if body_drag else 0.0
+        self.include_body_drag = bool(body_drag)
+        self.frame_ids = np.array([bird.frame_id(n) for n in self.layout.frame_names], dtype=int)
+        self.joint_ids = np.array([self.model.frames[int(f)].parentJoint for f in self.frame_ids], dtype=int)
+        self.body_frame_id = bird.frame_id(BODY_FRAME)
+        self.body_joint_id = int(self.model.frames[self.body_frame_id].parentJoint)
+        self._seg = self.layout.segment_of_strip
+        self._right = self.layout.side_of_strip > 0.0
+        self._area = self.layout.area_m2
+        self._zero_forces = [pin.Force.Zero() for _ in range(self.model.njoints)]
+        self._body_drag_factor = 0.5 * self.air_density_kg_m3 * self.flat_plate_area_m2
+        self._frame_ids = [int(f) for f in self.frame_ids]
+        self._joint_ids = [int(j) for j in self.joint_ids]
+        self._frame_in_joint = [self.model.frames[f].placement for f in self._frame_ids]
+        self._body_in_joint = self.model.frames[self.body_frame_id].placement
+        self._y = self.layout.point_in_segment_m[:, 1].copy()
+        # fast path of _fext: every segment on its own joint, frames on their joints
+        joints = self._joint_ids + [self.body_joint_id]
+        placements = self._frame_in_joint + [self._body_in_joint]
+        self._simple_fext = len(set(joints)) == len(joints) and all(
+            pl.isIdentity() for pl in placements
+        )
+
+    def evaluate(self, q: np.ndarray, v: np.ndarray, wind_m_s: np.ndarray | None = None) -> AeroLoads:
+        """Aerodynamic loads for configuration ``q`` and velocity ``v`` (Pinocchio order;
+        lengths [m], angles [rad], rates [m/s, rad/s]) in a uniform wind ``wind_m_s`` (earth
+        frame air velocity [m/s], default still air).
+
+        The strip kinematics are computed in the segment frames, where a strip's
+        quarter-chord point is r = (0, y, 0): its velocity is v_o + ω × r =
+        (v_x − ω_z y, v_y, v_z + ω_x y) and the spanwise air velocity is simply the y
+        component, which is dropped.
+        """
+        model, data, lay = self.model, self.data, self.layout
+        wind = np.zeros(3) if wind_m_s is None else np.asarray(wind_m_s, dtype=float)
+        pin.forwardKinematics(model, data, q, v)
+        pin.updateFramePlacements(model, data)
+        n_seg = len(self._frame_ids)
+        rot, origin = np.empty((n_seg, 3, 3)), np.empty((n_seg, 3))
+        vel_local = np.empty((n_seg, 6))
+        for k, fid in enumerate(self._frame_ids):
+            placement = data.oMf[fid]
+            rot[k], origin[k] = placement.rotation, placement.translation
+            vel_local[k] = pin.getFrameVelocity(model, data, fid, pin.LOCAL).vector
+        wind_local = rot.transpose(0, 2, 1) @ wind  # (6, 3): w in each segment frame
+
+        seg, y = self._seg, self._y
+        vx = vel_local[seg, 0] - vel_local[seg, 5] * y  # strip point velocity, segment frame
+        vz = vel_local[seg, 2] + vel_local[seg, 3] * y
+        ux = wind_local[seg, 0] - vx  # air velocity relative to the strip, chord plane
+        uz = wind_local[seg, 2] - vz
+        speed = np.hypot(ux, uz)
+        alpha = np.arctan2(-uz, -ux)
+        reynolds = speed * lay.chord_m / self.kinematic_viscosity_m2_s
+        cl, cd = self.polar.coefficients_unchecked(alpha, reynolds)
+        q_s = 0.5 * self.air_density_kg_m3 * speed * self._area  # ½ρ‖u‖ S (one ‖u‖ in û)
+        lift_x, lift_z = -q_s * cl * uz, q_s * cl * ux  # L ∥ û × ŷ = (−u_z, 0, u_x)/‖u‖
+        drag_x, drag_z = q_s * cd * ux, q_s * cd * uz  # D ∥ û
+        fx, fz = lift_x + drag_x, lift_z + drag_z
+        power = float(np.sum(fx * vx + fz * vz))  # F·v, F has no spanwise component
+
+        rot_s = rot[seg]
+        e_chord, e_span, e_normal = rot_s[:, :, 0], rot_s[:, :, 1], rot_s[:, :, 2]
+        points = origin[seg] + e_span * y[:, None]
+        lift = e_chord * lift_x[:, None] + e_normal * lift_z[:, None]
+        drag = e_chord * drag_x[:, None] + e_normal * drag_z[:, None]
+        force = lift + drag
+        u_perp = (e_chord * ux[:, None] + e_normal * uz[:, None]) * (speed > 0.0)[:, None]
+
+        body = data.oMf[self.body_frame_id]
+        p_body = body.translation
+        v_body = pin.getFrameVelocity(model, data, self.body_frame_id, pin.LOCAL_WORLD_ALIGNED).linear
+        if self.include_body_drag:
+            v_rel = v_body - wind
+            d_body = -self._body_drag_factor * math.sqrt(float(v_rel @ v_rel)) * v_rel  # §3.1.2
+            power += float(d_body @ v_body)
+        else:
+            d_body = np.zeros(3)
+
+        wing_force_right = force[self._right].sum(axis=0)
+        wing_force_left = force[~self._right].sum(axis=0)
+        moment = cross_rows(points - p_body, force).sum(axis=0)  # body drag acts at the CoG
+
+        fext = self._fext(fx, fz, y, body.rotation.T @ d_body)
+        return AeroLoads(
+            points_m=points,
+            air_velocity_m_s=u_perp,
+            airspeed_m_s=speed,
+            alpha_rad=alpha,
+            cl=cl,
+            cd=cd,
+            lift_N=lift,
+            drag_N=drag,
+            force_N=force,
+            wing_force_N=wing_force_right + wing_force_left,
+            wing_force_right_N=wing_force_right,
+            wing_force_left_N=wing_force_left,
+            body_drag_N=d_body,
+            moment_N_m=moment,
+            power_W=power,
+            fext=fext,
+        )
+
+    def _fext(self, fx: np.ndarray, fz: np.ndarray, y: np.ndarray, d_body_local: np.ndarray):
+        """Strip and body forces as one spatial force per joint, in the joint's frame.
+
+        In a segment frame a strip force (f_x, 0, f_z) at (0, y, 0) has the moment
+        (y f_z, 0, −y f_x) about the frame origin; the frame-to-joint placement carries it over.
+        """
+        sums = np.add.reduceat(np.stack((fx, fz, y * fz, -y * fx)), self.layout.segment_starts, axis=1)
+        wrench = np.zeros((sums.shape[1], 6))
+        wrench[:, 0], wrench[:, 2], wrench[:, 3], wrench[:, 5] = sums
+        fext = pin.StdVec_Force()
+        fext.extend(self._zero_forces)
+        jb = self.body_joint_id
+        body_force = pin.Force(d_body_local, np.zeros(3))
+        if self._simple_fext:
+            for j, w in zip(self._joint_ids, wrench, strict=True):
+                fext[j] = pin.Force(w)
+            fext[jb] = body_force
+            return fext
+        for j, frame_in_joint, w in zip(self._joint_ids, self._frame_in_joint, wrench, strict=True):
+            fext[j] = fext[j] + frame_in_joint.act(pin.Force(w))
+        fext[jb] = fext[jb] + self._body_in_joint.act(body_force)
+        return fext
+
+
+def check_wind(wind_m_s) -> np.ndarray:
+    """Validate a wind vector (earth frame [m/s]): three finite numbers."""
+    w = np.asarray(wind_m_s, dtype=float)
+    if w.shape != (3,) or not np.all(np.isfinite(w)):
+        raise ParameterError("wind_m_s", f"must be 3 finite numbers [m/s], got {wind_m_s!r}")
+    return w

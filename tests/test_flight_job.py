@@ -1,0 +1,78 @@
+"""``run_flight``: the job behind ``ibis-pin flight`` (issue 4 item 6)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import ibis_pin.flight_job as flight_job
+from ibis_pin.exceptions import ParameterError, TrimError
+from ibis_pin.flight_job import run_flight
+from ibis_pin.results import read_csv
+
+SPEC_KEYS = (  # SPEC §9 keys a flight without muscles fills
+    "speed_target_m_s",
+    "frequency_hz",
+    "cycles",
+    "trimmed",
+    "kinematics_deg",
+    "mean_velocity_m_s",
+    "mean_aero_force_over_weight",
+    "pitching_moment_mean_N_m",
+    "aero_power_W",
+    "joint_power_W",
+    "wall_time_s",
+)
+
+
+@pytest.fixture(scope="module")
+def open_loop_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("flight")
+    lines: list[str] = []
+    summary = run_flight(15.0, cycles=1, trim=False, out_dir=out, progress=lines.append, html=False)
+    return out, summary, lines
+
+
+def test_writes_summary_timeseries_figures(open_loop_run):
+    out, summary, lines = open_loop_run
+    on_disk = json.loads((out / "summary.json").read_text())
+    for key in SPEC_KEYS:
+        assert key in on_disk
+    assert on_disk["trimmed"] is False and on_disk["cycles"] == 1
+    assert on_disk["kinematics_deg"]["A_sx"] == pytest.approx(27.5)  # thesis §5.2 gait
+    assert len(on_disk["mean_velocity_m_s"]) == 3
+    assert "peak_activation" not in on_disk  # muscle keys belong to the inverse dynamics
+    cols = read_csv(out / "timeseries.csv")
+    for name in ("time_s", "q_base_x", "dq_base_z", "q_shoulder_x_R", "dq_wrist_z_L",
+                 "aero_force_x_N", "body_drag_z_N", "base_velocity_x_m_s"):
+        assert name in cols
+    assert cols["time_s"].size == 201
+    assert np.all(np.isfinite(np.column_stack(list(cols.values()))))
+    pngs = sorted(p.name for p in (out / "figures").glob("*.png"))
+    for fig in ("fig5_1_wing_force", "fig5_4_pitching_moment", "fig5_7_flight_path"):
+        assert f"{fig}.png" in pngs
+    assert any("flying" in line for line in lines)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [({"speed_m_s": 0.0}, "speed_m_s"), ({"speed_m_s": -3.0}, "speed_m_s"),
+     ({"speed_m_s": 15.0, "frequency_hz": 0.0}, "frequency_hz"),
+     ({"speed_m_s": 15.0, "cycles": 0}, "cycles")],
+)
+def test_bad_arguments(tmp_path, kwargs, name):
+    with pytest.raises(ParameterError, match=name):
+        run_flight(out_dir=tmp_path, **kwargs)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_failed_trim_writes_nothing(tmp_path, monkeypatch):
+    def failing_trim(*_args, **_kwargs):
+        raise TrimError("trim at 15 m/s did not converge: residual 3.2e-02")
+
+    monkeypatch.setattr(flight_job, "trim_with_continuation", failing_trim)
+    with pytest.raises(TrimError, match="residual"):
+        run_flight(15.0, out_dir=tmp_path)
+    assert list(tmp_path.iterdir()) == []
