@@ -30,11 +30,9 @@ print(f"trimmed at {speed} m/s: {tr.parameters_deg()} (residual {tr.residual_nor
 
 # 2. One wingbeat with the joint torques of the prescribed wings (hybrid dynamics).
 flight = fly(bird, tr.gait, tr.v0, cycles=1, setup=tr.setup, q0_free=tr.q0, samples_per_cycle=200)
-k = len(flight.t) - 1  # whole wingbeat, endpoint excluded
 
 # 3. Static optimisation: per wing and sample, min Σa² + w_r Σ(r/r_ref)² with τ = R F(a) + r.
-inv = static_optimization(bird, flight.t[:k], flight.q[:k], flight.v[:k], flight.tau[:k], flight.period_s,
-                          solver="active-set")
+inv = static_optimization(bird, flight.t, flight.q, flight.v, flight.tau, flight.period_s, solver="active-set")
 summary = muscle_summary(inv, bird.params, speed, bird.total_mass())
 
 # 4. Work per muscle per wingbeat (right wing; the left mirrors it).

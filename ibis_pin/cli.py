@@ -62,6 +62,29 @@ def _cmd_flight(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from ibis_pin.simulate_job import run_simulation
+
+    summary = run_simulation(
+        speed_m_s=args.speed,
+        duration_s=args.duration,
+        controller=args.controller,
+        params=args.params,
+        out_dir=args.out,
+        progress=_progress,
+        html=not args.no_html,
+    )
+    v = summary["mean_velocity_m_s"]
+    worst = max(summary["tracking_rms_deg"].items(), key=lambda kv: kv[1])
+    print(
+        f"{summary['controller']} simulation, {summary['duration_s']:g} s at {args.speed:g} m/s: "
+        f"mean velocity ({v[0]:.3f}, {v[1]:.3f}, {v[2]:.3f}) m/s, worst tracking RMS {worst[1]:.3f} deg ({worst[0]}), "
+        f"real-time factor {summary['real_time_factor']:.2f}"
+    )
+    print(f"results in {args.out}")
+    return 0
+
+
 def _cmd_replay(args: argparse.Namespace) -> int:
     from ibis_pin.replay import replay_from_results
 
@@ -102,6 +125,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--params", type=Path, default=None, help="parameter file (default: Northern Bald Ibis)")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.set_defaults(func=_cmd_flight)
+
+    p = sub.add_parser("simulate", help="muscle-driven forward simulation (CMC tracking or open-loop playback)")
+    p.add_argument("--speed", type=float, default=15.0, help="speed of the trimmed reference flight [m/s]")
+    p.add_argument("--duration", type=float, default=2.0, help="simulated time [s] (default 2)")
+    p.add_argument("--controller", choices=("cmc", "open-loop"), default="cmc", help="controller (default cmc)")
+    p.add_argument("--no-html", action="store_true", help="do not write replay.html")
+    p.add_argument("--params", type=Path, default=None, help="parameter file (default: Northern Bald Ibis)")
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.set_defaults(func=_cmd_simulate)
 
     p = sub.add_parser("replay", help="rebuild replay.html from a results folder's timeseries.csv")
     p.add_argument("results_dir", type=Path, help="folder written by `ibis-pin flight` or `simulate`")

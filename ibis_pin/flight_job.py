@@ -18,11 +18,13 @@ import numpy as np
 
 from ibis_pin.exceptions import ParameterError
 from ibis_pin.flight import FlightResult, fly
+from ibis_pin.inverse import muscle_summary, muscle_timeseries_columns, static_optimization
 from ibis_pin.kinematics import Table51Gait
 from ibis_pin.model import load_bird
 from ibis_pin.morphology import mean_chord
 from ibis_pin.params import BirdParams
 from ibis_pin.plots_flight import close_all, flight_figures
+from ibis_pin.plots_inverse import inverse_figures
 from ibis_pin.results import save_figure, write_csv, write_json
 from ibis_pin.trim import TrimResult, trim_with_continuation
 
@@ -52,7 +54,8 @@ def run_flight(
     progress: Callable[[str], None] | None = None,
     html: bool = True,
 ) -> dict[str, Any]:
-    """Level flapping flight at ``speed_m_s``: trim (or open loop), fly, report.
+    """Level flapping flight at ``speed_m_s``: trim (or open loop), fly, resolve the joint
+    torques into muscle forces (static optimisation, SPEC §8), report.
 
     :param speed_m_s: target mean forward speed V [m/s] (> 0); the open-loop flight starts
         at this forward speed.
@@ -65,7 +68,7 @@ def run_flight(
     :param progress: called with one line of text per trim iteration and per stage.
     :param html: also write ``out_dir/replay.html`` (SPEC §9), rebuilt from the time series
         by :func:`ibis_pin.replay.replay_from_results`.
-    :returns: the summary (SPEC §9 keys of the flight, plus ``trim`` and ``flight`` details).
+    :returns: the summary (SPEC §9 keys, plus ``trim``, ``flight`` and ``muscles`` details).
     :raises ParameterError: speed ≤ 0, frequency ≤ 0, bad cycles or parameter file.
     :raises TrimError: the trim does not converge (nothing is written).
     """
@@ -87,9 +90,19 @@ def run_flight(
     say(f"flying {cycles} wingbeat(s) at {speed:g} m/s ({'trimmed' if trim else 'open loop'})")
     result = fly(bird, gait, v0, cycles=int(cycles), samples_per_cycle=SAMPLES_PER_CYCLE)
 
+    say("static optimisation: muscle forces, activations and energy over the flight")
+    inv = static_optimization(bird, result.t, result.q, result.v, result.tau, result.period_s)
+    for warning in inv.so.warnings:
+        say(f"warning: {warning}")
+    muscles = muscle_summary(inv, bird.params, speed, bird.total_mass())
+    flagged = muscles["muscles"]["flagged_joints"]
+    if flagged:
+        say(f"reserves above {muscles['muscles']['flag_ratio']:.0%} of peak torque on: {', '.join(flagged)}")
+
     summary = flight_summary(result, bird.params, speed, gait, trim_result)
-    columns = timeseries_columns(result)
-    figures = flight_figures(result, mean_chord(bird.params))
+    summary.update(muscles)
+    columns = timeseries_columns(result) | muscle_timeseries_columns(inv)
+    figures = flight_figures(result, mean_chord(bird.params)) | inverse_figures(inv)
     summary["wall_time_s"] = time.perf_counter() - start
     if out_dir is not None:
         out = Path(out_dir)

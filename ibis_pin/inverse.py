@@ -114,13 +114,14 @@ def rigid_tendon_fibre_state(
 
 
 def excitations_from_activations(
-    t: np.ndarray, a: np.ndarray, mm: MuscleModelParams, periodic: bool = True
+    t: np.ndarray, a: np.ndarray, mm: MuscleModelParams, periodic: bool = False
 ) -> tuple[np.ndarray, np.ndarray]:
     """Stimulations s that make Eq. 4.18 produce the activation history a(t) (k × m).
 
     Eq. 4.18: ȧ = (β + (1 − β) s)(s − a)/t_act, i.e. (1 − β) s² + (β − (1 − β) a) s
     − (β a + t_act ȧ) = 0; the root s ≥ 0 is taken and clipped to [s_min, 1]. ȧ by central
-    differences of the sampled a (periodic wrap for a whole wingbeat).
+    differences of the sampled a. With ``periodic`` the samples cover whole wingbeats with
+    both endpoints (a[-1] is a[0] one period later) and the differences wrap around.
 
     :returns: ``(s, attainable)``: the stimulations, and a mask (k × m) that is False where
         no s in [s_min, 1] gives the wanted ȧ (the activation would have to rise or fall
@@ -132,7 +133,9 @@ def excitations_from_activations(
         raise ParameterError("a", "needs at least 3 samples to differentiate")
     if periodic:
         dt = t[1] - t[0]
-        a_dot = (np.roll(a, -1, axis=0) - np.roll(a, 1, axis=0)) / (2.0 * dt)
+        inner = a[:-1]
+        a_dot = (np.roll(inner, -1, axis=0) - np.roll(inner, 1, axis=0)) / (2.0 * dt)
+        a_dot = np.concatenate([a_dot, a_dot[:1]])
     else:
         a_dot = np.gradient(a, t, axis=0)
     beta = activation_ratio(mm)
@@ -184,16 +187,20 @@ class InverseResult:
         """MTU forces F_mtu (k × m) [N]."""
         return self.so.forces
 
+    @property
+    def duration_s(self) -> float:
+        """Time spanned by the samples, t[-1] − t[0] [s]."""
+        return float(self.t[-1] - self.t[0])
+
     def _cycle_mean(self, x: np.ndarray) -> np.ndarray:
-        """Mean over the samples (uniform sampling of whole cycles, endpoint excluded)."""
-        return np.mean(x, axis=0)
+        """Time mean over the samples by the trapezoidal rule (any sampling, endpoints included)."""
+        return np.trapezoid(x, self.t, axis=0) / self.duration_s
 
     def work_per_cycle(self) -> tuple[np.ndarray, np.ndarray]:
-        """Positive and negative CE work per muscle per wingbeat (m,) [J]."""
-        cycles = (self.t[-1] - self.t[0] + (self.t[1] - self.t[0])) / self.period_s
-        dt = self.t[1] - self.t[0]
-        pos = np.sum(np.maximum(self.ce_power, 0.0), axis=0) * dt / cycles
-        neg = np.sum(np.minimum(self.ce_power, 0.0), axis=0) * dt / cycles
+        """Positive and negative CE work per muscle per wingbeat (m,) [J] (trapezoidal rule)."""
+        cycles = self.duration_s / self.period_s
+        pos = np.trapezoid(np.maximum(self.ce_power, 0.0), self.t, axis=0) / cycles
+        neg = np.trapezoid(np.minimum(self.ce_power, 0.0), self.t, axis=0) / cycles
         return pos, neg
 
     def power_balance(self) -> dict[str, float]:
@@ -244,14 +251,18 @@ def static_optimization(
     tau: np.ndarray,
     period_s: float,
     solver: str = "osqp-persistent",
+    periodic: bool | None = None,
 ) -> InverseResult:
     """Resolve the wing-joint torques of a motion into muscle forces (SPEC §8).
 
-    :param t: sample times (k,) [s], uniform over whole wingbeats (endpoint excluded).
+    :param t: sample times (k,) [s]; time means use the trapezoidal rule over them.
     :param q: configurations (k × nq); ``v`` velocities (k × nv).
     :param tau: generalised forces (k × nv) [N m]; only the wing joints are used.
     :param period_s: wingbeat period [s].
-    :param solver: ``"osqp-persistent"`` or any ``qpsolvers`` backend name.
+    :param solver: ``"osqp-persistent"`` (default), ``"active-set"`` or any ``qpsolvers``
+        backend name.
+    :param periodic: the samples cover whole wingbeats of a periodic motion, both endpoints
+        included (for the excitations' time derivative); default: detected from t and q.
     """
     p = bird.params
     mm = p.muscle_model
@@ -293,7 +304,14 @@ def static_optimization(
     pe_power = -ms.f_iso * fibres.f_pe * fibres.v_ce
     be_power = ms.f_iso * fibres.f_be * fibres.v_ce  # BE pushes: its force is −F_BE
     qdot_wing = np.asarray(v)[:, wing_rows]
-    excitations, attainable = excitations_from_activations(t, a, mm)
+    if periodic is None:
+        cycles = (t[-1] - t[0]) / period_s
+        wing_q = np.asarray(q)[:, bird.wing_q_indices()]
+        periodic = bool(
+            t.size > 3 and abs(cycles - round(cycles)) < 1e-9 and round(cycles) >= 1
+            and np.allclose(wing_q[0], wing_q[-1], atol=1e-9)
+        )
+    excitations, attainable = excitations_from_activations(t, a, mm, periodic=periodic)
     return InverseResult(
         t=t,
         so=so,

@@ -61,3 +61,20 @@ def test_muscle_curves_command(tmp_path):
     for name in ("force_length.csv", "force_velocity.csv", "activation.csv"):
         assert (tmp_path / name).exists()
     assert len(list(tmp_path.glob("*.png"))) >= 10
+
+
+def test_flight_bad_speed_exits_nonzero_and_writes_nothing(tmp_path, capsys):
+    # issue 4 §6: a speed <= 0 is a clear error, non-zero exit, nothing written
+    out = tmp_path / "run"
+    assert main(["flight", "--speed", "-3", "--out", str(out)]) == 2
+    assert "speed_m_s: must be > 0" in capsys.readouterr().err
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_flight_open_loop_command(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["flight", "--speed", "15", "--no-trim", "--cycles", "1", "--no-html", "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["trimmed"] is False and summary["qp"]["failures"] == 0
+    assert not (out / "replay.html").exists()
+    assert "open-loop flight at 15 m/s" in capsys.readouterr().out

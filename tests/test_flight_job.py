@@ -43,15 +43,23 @@ def test_writes_summary_timeseries_figures(open_loop_run):
     assert on_disk["trimmed"] is False and on_disk["cycles"] == 1
     assert on_disk["kinematics_deg"]["A_sx"] == pytest.approx(27.5)  # thesis §5.2 gait
     assert len(on_disk["mean_velocity_m_s"]) == 3
-    assert "peak_activation" not in on_disk  # muscle keys belong to the inverse dynamics
+    # SPEC §9 muscle keys, filled by the static optimisation of the flown wingbeat
+    for key in ("reserve_power_W", "muscle_positive_work_J_per_cycle", "muscle_mech_power_W", "metabolic_power_W",
+                "cost_of_transport", "reserve_torque_ratio", "peak_muscle_force_N", "peak_activation", "qp"):
+        assert key in on_disk
+    assert set(on_disk["peak_activation"]) == {f"{m}_{s}" for s in "RL" for m in
+                                               ("PT", "SC", "SHC", "CBC", "TH", "BB", "TP", "EMR", "FCU", "ECU")}
+    assert on_disk["qp"]["frames"] == 201 and on_disk["qp"]["failures"] == 0
     cols = read_csv(out / "timeseries.csv")
     for name in ("time_s", "q_base_x", "dq_base_z", "q_shoulder_x_R", "dq_wrist_z_L",
-                 "aero_force_x_N", "body_drag_z_N", "base_velocity_x_m_s"):
+                 "aero_force_x_N", "body_drag_z_N", "base_velocity_x_m_s", "force_PT_R_N", "activation_ECU_L",
+                 "excitation_SC_R", "ce_power_PT_R_W", "reserve_elbow_y_R_N_m"):
         assert name in cols
     assert cols["time_s"].size == 201
     assert np.all(np.isfinite(np.column_stack(list(cols.values()))))
     pngs = sorted(p.name for p in (out / "figures").glob("*.png"))
-    for fig in ("fig5_1_wing_force", "fig5_4_pitching_moment", "fig5_7_flight_path"):
+    for fig in ("fig5_1_wing_force", "fig5_4_pitching_moment", "fig5_7_flight_path", "muscle_forces",
+                "muscle_activations", "reserves", "muscle_power"):
         assert f"{fig}.png" in pngs
     assert any("flying" in line for line in lines)
 

@@ -11,9 +11,8 @@ from ibis_pin.muscle.activation import activation_derivative
 
 @pytest.fixture(scope="module")
 def inverse_15(bird, trimmed_15):
-    _, flight = trimmed_15
-    k = len(flight.t) - 1  # one period, endpoint excluded
-    return static_optimization(bird, flight.t[:k], flight.q[:k], flight.v[:k], flight.tau[:k], flight.period_s)
+    _, flight = trimmed_15  # one wingbeat, both endpoints
+    return static_optimization(bird, flight.t, flight.q, flight.v, flight.tau, flight.period_s)
 
 
 def test_torque_residual_every_frame(inverse_15):
@@ -65,14 +64,13 @@ def test_reserve_share_on_muscle_actuated_joints(bird, trimmed_15, inverse_15):
     outside = so.infeasible_fraction(inverse_15.fibres.f_active, inverse_15.fibres.f_passive)
     assert outside["wrist_x_R"] > 0.5 and outside["elbow_y_R"] > 0.5 and outside["shoulder_x_R"] > 0.0
     _, flight = trimmed_15
-    k = len(flight.t) - 1
     heavy = dataclasses.replace(
         bird.params,
         static_optimization=dataclasses.replace(bird.params.static_optimization, reserve_weight=1.0e5),
     )
     bird_heavy = dataclasses.replace(bird, params=heavy)
-    stiff = static_optimization(bird_heavy, flight.t[:k], flight.q[:k], flight.v[:k], flight.tau[:k],
-                                flight.period_s, solver="active-set")
+    stiff = static_optimization(bird_heavy, flight.t, flight.q, flight.v, flight.tau, flight.period_s,
+                                solver="active-set")
     rms = np.sqrt(np.mean(so.reserves**2, axis=0))
     rms_heavy = np.sqrt(np.mean(stiff.so.reserves**2, axis=0))
     np.testing.assert_allclose(rms_heavy, rms, rtol=0.01)
@@ -82,12 +80,14 @@ def test_excitation_inversion_round_trip(bird, inverse_15):
     # integrating Eq. 4.18 with the inverted excitations reproduces the activations
     mm = bird.params.muscle_model
     t, a = inverse_15.t, inverse_15.activations
-    s, attainable = excitations_from_activations(t, a, mm)
+    s, attainable = excitations_from_activations(t, a, mm, periodic=True)
     np.testing.assert_array_equal(attainable, inverse_15.excitation_attainable)
     unclipped = attainable & (s > mm.s_min + 1e-9) & (s < 1.0 - 1e-9)
     assert unclipped.sum() > 100  # many samples sit on a_min or 1 (saturated muscles)
     dt = t[1] - t[0]
-    a_dot = (np.roll(a, -1, axis=0) - np.roll(a, 1, axis=0)) / (2 * dt)
+    inner = a[:-1]  # a[-1] is a[0] one period later
+    a_dot = (np.roll(inner, -1, axis=0) - np.roll(inner, 1, axis=0)) / (2 * dt)
+    a_dot = np.concatenate([a_dot, a_dot[:1]])
     np.testing.assert_allclose(activation_derivative(a, s, mm)[unclipped], a_dot[unclipped], rtol=1e-9, atol=1e-9)
 
 
@@ -125,3 +125,12 @@ def test_energetics(bird, trimmed_15, inverse_15):
     # metabolic = positive CE power / 0.23 (Pennycuick 2008); CoT = P / (m g V)
     assert e["metabolic_power_W"] == pytest.approx(e["muscle_positive_power_W"] / 0.23)
     assert e["cost_of_transport"] == pytest.approx(e["metabolic_power_W"] / (bird.total_mass() * 9.81 * 15.0))
+
+
+def test_work_and_means_use_the_whole_wingbeat(bird, trimmed_15, inverse_15):
+    # trapezoidal means over one whole period equal the plain mean of the samples without the
+    # duplicated endpoint (periodic motion, uniform sampling)
+    pos, _ = inverse_15.work_per_cycle()
+    p = np.maximum(inverse_15.ce_power[:-1], 0.0)
+    np.testing.assert_allclose(pos, p.mean(axis=0) * inverse_15.period_s, rtol=1e-9)
+    assert inverse_15.duration_s == pytest.approx(inverse_15.period_s, rel=1e-12)
