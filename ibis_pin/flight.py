@@ -35,6 +35,7 @@ from ibis_pin.aero.blade_element import AeroLoads, BladeElementModel
 from ibis_pin.exceptions import ParameterError, SolverError
 from ibis_pin.kinematics import HarmonicGait, Table51Gait
 from ibis_pin.params import WING_JOINTS
+from ibis_pin.validation import dof_subset, vector3
 
 #: Euler floating-base joints that translate (prismatic along the earth axes).
 TRANSLATION_DOFS = ("base_x", "base_y", "base_z")
@@ -87,16 +88,8 @@ class FlightSetup:
     atol: float = 1e-9
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "free_dofs", tuple(self.free_dofs))
-        unknown = [d for d in self.free_dofs if d not in BASE_DOFS]
-        if unknown:
-            raise ParameterError("free_dofs", f"{unknown[0]!r} is not a base DOF (base DOFs: {list(BASE_DOFS)})")
-        if len(set(self.free_dofs)) != len(self.free_dofs):
-            raise ParameterError("free_dofs", f"repeated DOF in {list(self.free_dofs)}")
-        wind = tuple(float(w) for w in self.wind_m_s)
-        if len(wind) != 3 or not all(math.isfinite(w) for w in wind):
-            raise ParameterError("wind_m_s", f"must be 3 finite numbers [m/s], got {self.wind_m_s!r}")
-        object.__setattr__(self, "wind_m_s", wind)
+        object.__setattr__(self, "free_dofs", dof_subset("free_dofs", self.free_dofs, BASE_DOFS))
+        object.__setattr__(self, "wind_m_s", vector3("wind_m_s", self.wind_m_s))
         if self.method not in ("DOP853", "RK45", "Radau", "LSODA", "BDF", "RK23"):
             raise ParameterError("method", f"unknown solve_ivp method {self.method!r}")
         for name in ("rtol", "atol"):

@@ -8,7 +8,6 @@ run leaves no half-written file (``summary.json`` marks a complete run).
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -27,21 +26,12 @@ from ibis_pin.plots_flight import close_all, flight_figures
 from ibis_pin.plots_inverse import inverse_figures
 from ibis_pin.results import save_figure, write_csv, write_json
 from ibis_pin.trim import TrimResult, trim_with_continuation
+from ibis_pin.validation import positive_number
 
 #: Default number of wingbeats flown after the trim.
 DEFAULT_CYCLES = 5
 #: Output samples per wingbeat.
 SAMPLES_PER_CYCLE = 200
-
-
-def _check_positive(name: str, value: Any) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(name, f"must be a number, got {value!r}") from None
-    if not math.isfinite(x) or x <= 0.0:
-        raise ParameterError(name, f"must be > 0, got {value!r}")
-    return x
 
 
 def run_flight(
@@ -73,8 +63,8 @@ def run_flight(
     :raises TrimError: the trim does not converge (nothing is written).
     """
     start = time.perf_counter()
-    speed = _check_positive("speed_m_s", speed_m_s)
-    freq = None if frequency_hz is None else _check_positive("frequency_hz", frequency_hz)
+    speed = positive_number("speed_m_s", speed_m_s)
+    freq = None if frequency_hz is None else positive_number("frequency_hz", frequency_hz)
     if isinstance(cycles, bool) or not isinstance(cycles, (int, np.integer)) or cycles < 1:
         raise ParameterError("cycles", f"must be an integer >= 1, got {cycles!r}")
     say = progress or (lambda _line: None)

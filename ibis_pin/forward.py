@@ -96,6 +96,7 @@ from ibis_pin.muscle.curves import (
 from ibis_pin.muscle.mtu import MTUParameters, contraction_norm, pennation_cosine
 from ibis_pin.muscle.steady_state import SteadyStateLUT, steady_state_fibre_length
 from ibis_pin.paths import attachment_geometry
+from ibis_pin.validation import dof_subset, vector3
 
 #: Contraction models selectable per muscle.
 MUSCLE_MODES = ("compliant", "steady_state", "rigid")
@@ -160,17 +161,9 @@ class ForwardSetup:
     atol: float = 1e-10
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "free_dofs", tuple(self.free_dofs))
+        object.__setattr__(self, "free_dofs", dof_subset("free_dofs", self.free_dofs, BASE_DOFS))
         object.__setattr__(self, "locked_joints", tuple(self.locked_joints))
-        unknown = [d for d in self.free_dofs if d not in BASE_DOFS]
-        if unknown:
-            raise ParameterError("free_dofs", f"{unknown[0]!r} is not a base DOF (base DOFs: {list(BASE_DOFS)})")
-        if len(set(self.free_dofs)) != len(self.free_dofs):
-            raise ParameterError("free_dofs", f"repeated DOF in {list(self.free_dofs)}")
-        wind = tuple(float(w) for w in self.wind_m_s)
-        if len(wind) != 3 or not all(math.isfinite(w) for w in wind):
-            raise ParameterError("wind_m_s", f"must be 3 finite numbers [m/s], got {self.wind_m_s!r}")
-        object.__setattr__(self, "wind_m_s", wind)
+        object.__setattr__(self, "wind_m_s", vector3("wind_m_s", self.wind_m_s))
         if self.method not in FIXED_STEP_METHODS + ADAPTIVE_METHODS:
             methods = list(FIXED_STEP_METHODS + ADAPTIVE_METHODS)
             raise ParameterError("method", f"{self.method!r} is not one of {methods}")

@@ -27,6 +27,7 @@ from ibis_pin.params import BirdParams
 from ibis_pin.plots_forward import close_all, forward_figures
 from ibis_pin.results import save_figure, write_csv, write_json
 from ibis_pin.trim import TrimResult, trim_with_continuation
+from ibis_pin.validation import positive_number
 
 CONTROLLERS = ("cmc", "open-loop")
 #: Samples per wingbeat of the inverse dynamics that feeds the open-loop playback.
@@ -41,16 +42,6 @@ SPEED_ERROR_LIMIT_M_S = 0.1
 RESERVE_DRIVEN_JOINTS = ("elbow_y",)
 #: Progress lines per run.
 PROGRESS_LINES = 20
-
-
-def _check_positive(name: str, value: Any) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(name, f"must be a number, got {value!r}") from None
-    if not math.isfinite(x) or x <= 0.0:
-        raise ParameterError(name, f"must be > 0, got {value!r}")
-    return x
 
 
 def initial_configuration(bird, trim_result: TrimResult) -> tuple[np.ndarray, np.ndarray]:
@@ -131,8 +122,8 @@ def run_simulation(
     :raises SolverError: the CMC simulation diverges (nothing is written).
     """
     start = time.perf_counter()
-    speed = _check_positive("speed_m_s", speed_m_s)
-    duration = _check_positive("duration_s", duration_s)
+    speed = positive_number("speed_m_s", speed_m_s)
+    duration = positive_number("duration_s", duration_s)
     if controller not in CONTROLLERS:
         raise ParameterError("controller", f"{controller!r} is not one of {list(CONTROLLERS)}")
     say = progress or (lambda _line: None)
