@@ -58,26 +58,33 @@ EXCITATION_GRID = 257
 
 @dataclass(frozen=True)
 class CMCSettings:
-    """Gains and rate of computed muscle control (not in the thesis; defaults justified here).
+    """Gains and rate of computed muscle control (not in the thesis; the parameter file's
+    ``[control]`` holds the bird's values, :meth:`from_params`).
 
-    :param control_period_s: T, the control interval and look-ahead [s]. Default 1 ms
+    :param control_period_s: T, the control interval and look-ahead [s]. The ibis uses 1 ms
         (1 kHz), one step of the default integrator, against OpenSim's 10 ms: the wingbeat
         (250 ms) is ~4× faster than the gait cycles CMC was designed for, and the wing-pitch
         and pronation DOFs have tiny inertias (~2·10⁻⁴ kg m²) on which a torque held over
         2 ms already costs ~1° of tracking (measured).
-    :param kp: position gain K_p [1/s²]. Default 2500 s⁻² (ω_n = 50 rad/s, 8 Hz, twice the
-        4 Hz wingbeat), with kv = 2√kp (critically damped, as Thelen 2003 and OpenSim).
-    :param kv: velocity gain K_v [1/s]. Default 100 s⁻¹.
+    :param kp: position gain K_p [1/s²]; the ibis uses 2500 s⁻² (ω_n = 50 rad/s, 8 Hz, twice
+        the 4 Hz wingbeat), with kv = 2√kp (critically damped, as Thelen 2003 and OpenSim).
+    :param kv: velocity gain K_v [1/s].
     :param reserve_weight: w_r of the QP [-]; ``None`` takes ``[static_optimization]`` of the
         parameter file (1e3).
     :param reserve_reference_N_m: r_ref [N m]; ``None`` takes the parameter file's (1 N m).
     """
 
-    control_period_s: float = 1e-3
-    kp: float = 2500.0
-    kv: float = 100.0
+    control_period_s: float
+    kp: float
+    kv: float
     reserve_weight: float | None = None
     reserve_reference_N_m: float | None = None
+
+    @classmethod
+    def from_params(cls, p) -> CMCSettings:
+        """The bird's CMC settings (``[control]`` of the parameter file)."""
+        c = p.control
+        return cls(control_period_s=c.cmc_period_s, kp=c.cmc_kp_s2, kv=c.cmc_kv_s1)
 
     def __post_init__(self) -> None:
         for name in ("control_period_s", "kp", "kv"):
@@ -165,7 +172,7 @@ class ComputedMuscleControl:
     ):
         self.dynamics = dynamics
         self.reference = _reference(reference)
-        self.settings = CMCSettings() if settings is None else settings
+        self.settings = CMCSettings.from_params(dynamics.bird.params) if settings is None else settings
         if dynamics.setup.locked_joints:
             raise ParameterError("locked_joints", "computed muscle control drives all 14 wing joints; lock none")
         self.period_s = self.settings.control_period_s
@@ -264,7 +271,7 @@ class OpenLoopPlayback:
     :param excitations: stimulations (k × m) [-].
     :param reserves: reserve torques (k × 14) [N m] (zeros if ``None``).
     :param cycle_s: cycle period [s] (the table repeats with it).
-    :param period_s: control (sampling) period [s]; default 2 ms as :class:`CMCSettings`.
+    :param period_s: control (sampling) period [s], e.g. ``CMCSettings.from_params(p).control_period_s``.
     :param time_offset_s: table time at simulation time 0 [s].
     """
 
@@ -274,7 +281,7 @@ class OpenLoopPlayback:
         excitations: np.ndarray,
         reserves: np.ndarray | None,
         cycle_s: float,
-        period_s: float = CMCSettings.control_period_s,
+        period_s: float,
         time_offset_s: float = 0.0,
     ):
         t = np.asarray(times, dtype=float)
@@ -300,10 +307,13 @@ class OpenLoopPlayback:
         self._t0 = t[0]
 
     @classmethod
-    def from_inverse(cls, inverse, period_s: float = CMCSettings.control_period_s) -> OpenLoopPlayback:
+    def from_inverse(cls, inverse, period_s: float) -> OpenLoopPlayback:
         """Play the excitations and reserves of an :class:`ibis_pin.inverse.InverseResult`
-        (one wingbeat, uniform samples) periodically with its wingbeat period."""
-        return cls(inverse.t, inverse.excitations, inverse.so.reserves, inverse.period_s, period_s)
+        (one wingbeat, uniform samples) periodically with its wingbeat period; a duplicated
+        endpoint (t[-1] = t[0] + T) is dropped."""
+        t = inverse.t
+        k = t.size - 1 if abs(t[-1] - t[0] - inverse.period_s) <= 1e-9 * inverse.period_s else t.size
+        return cls(t[:k], inverse.excitations[:k], inverse.so.reserves[:k], inverse.period_s, period_s)
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Stimulations (m,) and reserves (14,) of the table at simulation time ``t`` [s]."""

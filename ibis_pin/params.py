@@ -282,6 +282,15 @@ class StaticOptimizationParams:
 
 
 @dataclass(frozen=True)
+class ControlParams:
+    """Computed muscle control: control interval [s], position gain K_p [1/s²], velocity gain K_v [1/s]."""
+
+    cmc_period_s: float
+    cmc_kp_s2: float
+    cmc_kv_s1: float
+
+
+@dataclass(frozen=True)
 class EnergeticsParams:
     """Muscle efficiency [-] for metabolic power = mechanical power / efficiency."""
 
@@ -310,6 +319,7 @@ class BirdParams:
     aero: AeroParams
     gait: GaitParams
     static_optimization: StaticOptimizationParams
+    control: ControlParams
     energetics: EnergeticsParams
     visual: VisualParams
 
@@ -562,6 +572,10 @@ def parse_params(text: str, source: str = "<string>") -> BirdParams:
     )
     t.done()
 
+    t = root.table("control")
+    control = ControlParams(**_numbers(t, ControlParams, positive=tuple(ControlParams.__dataclass_fields__)))
+    t.done()
+
     t = root.table("energetics")
     energetics = EnergeticsParams(muscle_efficiency=t.number("muscle_efficiency", positive=True))
     if energetics.muscle_efficiency > 1.0:
@@ -585,6 +599,7 @@ def parse_params(text: str, source: str = "<string>") -> BirdParams:
         aero=aero,
         gait=gait,
         static_optimization=static_optimization,
+        control=control,
         energetics=energetics,
         visual=visual,
     )

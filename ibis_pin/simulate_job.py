@@ -75,7 +75,7 @@ def build_controller(
     optimisation of one trimmed wingbeat (hybrid flight, 200 samples), starting from its
     activations at t = 0. Compliant fibres start at their steady state.
     """
-    settings = CMCSettings() if settings is None else settings
+    settings = CMCSettings.from_params(bird.params) if settings is None else settings
     y_guess = dynamics.initial_state(q0, v0, dynamics.mm.a_min)
     if controller == "cmc":
         ctrl = ComputedMuscleControl(dynamics, trim_result.gait, settings)
@@ -85,8 +85,8 @@ def build_controller(
         bird, trim_result.gait, trim_result.v0, cycles=1, setup=trim_result.setup, q0_free=trim_result.q0,
         samples_per_cycle=INVERSE_SAMPLES_PER_CYCLE,
     )  # fmt: skip
-    k = slice(0, -1)  # one wingbeat, endpoint excluded
-    inverse = static_optimization(bird, flight.t[k], flight.q[k], flight.v[k], flight.tau[k], flight.period_s)
+    # one whole wingbeat, both endpoints: periodic excitations (Eq. 4.18 inverted with wrap-around)
+    inverse = static_optimization(bird, flight.t, flight.q, flight.v, flight.tau, flight.period_s)
     ctrl = OpenLoopPlayback.from_inverse(inverse, period_s=settings.control_period_s)
     ctrl.inverse = inverse
     return ctrl, dynamics.initial_state(q0, v0, inverse.activations[0])

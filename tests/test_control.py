@@ -59,13 +59,13 @@ def test_open_loop_playback_is_periodic_and_validates():
         np.testing.assert_allclose(r1, r2, atol=1e-12)
     np.testing.assert_allclose(play.sample(t[7])[0], s[7], atol=1e-12)  # nodes reproduced
     with pytest.raises(ParameterError, match="excitations"):
-        OpenLoopPlayback(t, s[:10], r, 0.25)
+        OpenLoopPlayback(t, s[:10], r, 0.25, period_s=1e-3)
     with pytest.raises(ParameterError, match="cycle_s"):
-        OpenLoopPlayback(t, s, r, 0.1)
+        OpenLoopPlayback(t, s, r, 0.1, period_s=1e-3)
     with pytest.raises(ParameterError, match="kp"):
-        CMCSettings(kp=-1.0)
+        CMCSettings(control_period_s=1e-3, kp=-1.0, kv=100.0)
     with pytest.raises(ParameterError, match="control_period_s"):
-        CMCSettings(control_period_s=0.0)
+        CMCSettings(control_period_s=0.0, kp=2500.0, kv=100.0)
 
 
 @pytest.fixture(scope="module")
