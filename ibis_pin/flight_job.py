@@ -24,7 +24,7 @@ from ibis_pin.morphology import mean_chord
 from ibis_pin.params import BirdParams
 from ibis_pin.plots_flight import close_all, flight_figures
 from ibis_pin.plots_inverse import inverse_figures
-from ibis_pin.results import save_figure, write_csv, write_json
+from ibis_pin.results import write_run
 from ibis_pin.trim import TrimResult, trim_with_continuation
 from ibis_pin.validation import positive_number
 
@@ -95,16 +95,14 @@ def run_flight(
     figures = flight_figures(result, mean_chord(bird.params)) | inverse_figures(inv)
     summary["wall_time_s"] = time.perf_counter() - start
     if out_dir is not None:
-        out = Path(out_dir)
-        write_csv(out / "timeseries.csv", columns)
-        for stem, fig in figures.items():
-            save_figure(fig, out / "figures" / f"{stem}.png")
-        if html:
-            from ibis_pin.replay import replay_from_results  # optional output, loaded on demand
 
-            replay_from_results(out, params=bird.params)
-        summary["wall_time_s"] = time.perf_counter() - start
-        write_json(out / "summary.json", summary)
+        def replay(out: Path) -> None:
+            if html:
+                from ibis_pin.replay import replay_from_results  # optional output, loaded on demand
+
+                replay_from_results(out, params=bird.params)
+
+        write_run(out_dir, summary, columns, figures, extra=replay, started=start)
     close_all(figures)
     return summary
 

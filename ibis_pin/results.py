@@ -101,3 +101,32 @@ def save_figure(fig: Any, path: str | Path, dpi: int = 120) -> Path:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
     return atomic_write_bytes(path, buf.getvalue())
+
+
+def write_run(
+    out_dir: str | Path,
+    summary: dict[str, Any],
+    columns: Mapping[str, Any],
+    figures: Mapping[str, Any],
+    extra: Any = None,
+    started: float | None = None,
+) -> Path:
+    """Write a job's results folder: ``timeseries.csv``, ``figures/<stem>.png``, whatever
+    ``extra(out_dir)`` writes (e.g. ``replay.html``), and last ``summary.json``, each
+    atomically, so a crash leaves no summary of a half-written run.
+
+    :param started: ``time.perf_counter()`` at the job's start; if given, ``wall_time_s`` in
+        the summary is updated just before it is written [s].
+    """
+    import time
+
+    out = Path(out_dir)
+    write_csv(out / "timeseries.csv", columns)
+    for stem, fig in figures.items():
+        save_figure(fig, out / "figures" / f"{stem}.png")
+    if extra is not None:
+        extra(out)
+    if started is not None:
+        summary["wall_time_s"] = time.perf_counter() - started
+    write_json(out / "summary.json", summary)
+    return out

@@ -25,7 +25,7 @@ from ibis_pin.inverse import static_optimization
 from ibis_pin.model import load_bird
 from ibis_pin.params import BirdParams
 from ibis_pin.plots_forward import close_all, forward_figures
-from ibis_pin.results import save_figure, write_csv, write_json
+from ibis_pin.results import write_run
 from ibis_pin.trim import TrimResult, trim_with_continuation
 from ibis_pin.validation import positive_number
 
@@ -157,19 +157,17 @@ def run_simulation(
     figures = forward_figures(result, gait, speed)
     summary["wall_time_s"] = time.perf_counter() - start
     if out_dir is not None:
-        out = Path(out_dir)
-        write_csv(out / "timeseries.csv", columns)
-        for stem, fig in figures.items():
-            save_figure(fig, out / "figures" / f"{stem}.png")
-        if html:
-            from ibis_pin.replay import record_html  # optional output, loaded on demand
 
-            record_html(
-                bird, result.t, result.q, out / "replay.html", activations=result.activation,
-                title=f"{bird.params.meta.common_name}: {controller} forward simulation at {speed:g} m/s",
-            )  # fmt: skip
-        summary["wall_time_s"] = time.perf_counter() - start
-        write_json(out / "summary.json", summary)
+        def replay(out: Path) -> None:
+            if html:
+                from ibis_pin.replay import record_html  # optional output, loaded on demand
+
+                record_html(
+                    bird, result.t, result.q, out / "replay.html", activations=result.activation,
+                    title=f"{bird.params.meta.common_name}: {controller} forward simulation at {speed:g} m/s",
+                )  # fmt: skip
+
+        write_run(out_dir, summary, columns, figures, extra=replay, started=start)
     close_all(figures)
     return summary
 

@@ -78,3 +78,23 @@ def test_flight_open_loop_command(tmp_path, capsys):
     assert summary["trimmed"] is False and summary["qp"]["failures"] == 0
     assert not (out / "replay.html").exists()
     assert "open-loop flight at 15 m/s" in capsys.readouterr().out
+
+
+def test_simulate_command_writes_spec_keys(tmp_path, capsys):
+    # SPEC §9: simulate writes the flight files; its summary adds these keys
+    out = tmp_path / "sim"
+    assert main(["simulate", "--duration", "0.05", "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("controller", "duration_s", "tracking_rms_deg", "reserve_share", "real_time_factor",
+                "mean_velocity_m_s", "wall_time_s"):
+        assert key in summary
+    assert summary["controller"] == "cmc" and summary["duration_s"] == pytest.approx(0.05)
+    for name in ("timeseries.csv", "replay.html"):
+        assert (out / name).exists()
+    assert list((out / "figures").glob("*.png"))
+    assert "cmc simulation" in capsys.readouterr().out
+
+
+def test_simulate_bad_duration(tmp_path, capsys):
+    assert main(["simulate", "--duration", "0", "--out", str(tmp_path / "x")]) == 2
+    assert "duration_s: must be > 0" in capsys.readouterr().err
