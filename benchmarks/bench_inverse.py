@@ -4,8 +4,9 @@ Prints (never asserts):
 - frames per second of the whole pipeline per sample: hybrid dynamics with aerodynamics
   (joint torques), muscle geometry, rigid-tendon fibre state and both wing QPs;
 - the time of each stage per frame;
-- µs per wing QP: persistent warm-started OSQP (default), exact warm-started active set, and
-  ``qpsolvers.solve_qp`` from scratch each frame.
+- µs per wing QP: persistent warm-started OSQP (default), exact warm-started active set
+  frame by frame, the same exact active set on all frames at once (``"active-set-batch"``,
+  batch wall time / (frames × wings)), and ``qpsolvers.solve_qp`` from scratch each frame.
 
 Run:  python benchmarks/bench_inverse.py
 Targets (issue 5, 2-core machine): >= 5,000 frames/s pipeline, <= 50 µs per wing QP.
@@ -13,6 +14,7 @@ Targets (issue 5, 2-core machine): >= 5,000 frames/s pipeline, <= 50 µs per win
 
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
@@ -56,7 +58,7 @@ def main() -> None:
     joints = [j for s in ("R", "L") for j in bird.wing_joints(s)]
     qp_times = {}
     results = {}
-    for solver in ("osqp-persistent", "active-set", "osqp"):
+    for solver in ("osqp-persistent", "active-set", "active-set-batch", "osqp"):
         t0 = time.perf_counter()
         res = solve_sequence(paths.moment_arms[:, rows, :], fibres.f_active, fibres.f_passive, tau[:, rows], weights,
                              mm.a_min, joints, list(ms.names), cols, solver=solver)
@@ -70,11 +72,14 @@ def main() -> None:
         r = results[solver]
         print(f"  QPs ({solver:16s})      {total / n * 1e6:9.1f} µs/frame  -> {r.mean_solve_us():8.1f} µs per wing QP"
               f"  (failures {r.failures()})")
-    for solver in ("osqp-persistent", "active-set"):
+    for solver in ("osqp-persistent", "active-set", "active-set-batch"):
         total = t_dyn + t_geo + t_fib + qp_times[solver]
         print(f"pipeline with {solver:16s}: {n / total:8.0f} frames/s (target >= 5000)")
     diff = np.abs(results["osqp-persistent"].activations - results["active-set"].activations).max()
     print(f"max |a_osqp - a_active_set| = {diff:.2e}")
+    diff = np.abs(results["active-set-batch"].activations - results["active-set"].activations).max()
+    print(f"max |a_active_set_batch - a_active_set| = {diff:.2e}")
+    print(f"load average (1, 5, 15 min): {os.getloadavg()}")
 
 
 if __name__ == "__main__":

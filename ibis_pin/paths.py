@@ -13,6 +13,8 @@ Pinocchio kinematics pass, then numpy over the handful of segments and all muscl
 
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -60,6 +62,21 @@ class AttachmentTable:
     insertion_slot: np.ndarray
     origin_local: np.ndarray
     insertion_local: np.ndarray
+
+    @functools.cached_property
+    def joint_list(self) -> list[int]:
+        """``joints`` as Python ints (Pinocchio indices)."""
+        return [int(j) for j in self.joints]
+
+    @functools.cached_property
+    def both_slots(self) -> np.ndarray:
+        """Origin then insertion slots (2m,)."""
+        return np.concatenate([self.origin_slot, self.insertion_slot])
+
+    @functools.cached_property
+    def both_local(self) -> np.ndarray:
+        """Origin then insertion points in their joints' frames (2m × 3) [m]."""
+        return np.concatenate([self.origin_local, self.insertion_local])
 
     @classmethod
     def from_frames(cls, model: pin.Model, origin_frames: list[int], insertion_frames: list[int]) -> AttachmentTable:
@@ -154,12 +171,59 @@ def attachment_geometry(
 ) -> MuscleGeometry:
     """Straight-line muscle geometry at one configuration (q (nq,), v (nv,) or None).
 
-    See :func:`attachment_geometry_batch`; the arrays lose their leading axis.
+    See :func:`attachment_geometry_batch` (same equations, same results up to round-off);
+    the arrays lose their leading axis. A dedicated single-frame path (the forward
+    simulation's hot loop): origins and insertions in one pass, plain matmuls.
     """
     if np.ndim(q) != 1:
         raise ParameterError("q", f"must be a finite vector of length nq = {model.nq}, got shape {np.shape(q)}")
-    g = attachment_geometry_batch(model, data, table, q, v)
-    return MuscleGeometry(*(getattr(g, f)[0] for f in g.__dataclass_fields__))
+    q = np.asarray(q, dtype=float)
+    if v is not None:
+        v = np.asarray(v, dtype=float)
+    # cheap validation (one sum each); the batch checker words the error
+    if q.shape != (model.nq,) or not math.isfinite(q.sum()) or (
+        v is not None and (v.shape != (model.nv,) or not math.isfinite(v.sum()))
+    ):
+        _check_inputs(model, q, v)
+    pin.computeJointJacobians(model, data, q)  # also runs forward kinematics
+    oMi = data.oMi
+    placements = [oMi[j] for j in table.joint_list]
+    rot = np.array([pl.rotation for pl in placements])  # (k_j, 3, 3)
+    pos = np.array([pl.translation for pl in placements])
+    jac = np.array([pin.getJointJacobian(model, data, j, pin.LOCAL_WORLD_ALIGNED) for j in table.joint_list])
+
+    slots = table.both_slots  # origins then insertions, (2m,)
+    r = (rot[slots] @ table.both_local[:, :, None])[:, :, 0]  # attachment − its joint origin
+    p = pos[slots] + r
+    m = table.origin_slot.size
+    p_o, p_i = p[:m], p[m:]
+    d = p_o - p_i
+    lengths = np.sqrt((d * d).sum(axis=-1))
+    if lengths.min(initial=np.inf) <= 0.0:
+        bad = int(np.argmin(lengths))
+        raise ParameterError("q", f"muscle {bad} has zero length: origin and insertion coincide")
+    u = d / lengths[:, None]
+    u2 = np.concatenate((u, u))
+    # [u; r × u] of origins and insertions (2m, 6), see attachment_geometry_batch
+    w = np.concatenate((u2, _cross_rows(r, u2)), axis=1)
+    wj = (w[:, None, :] @ jac[slots])[:, 0, :]  # (2m, nv)
+    dl_dq = wj[:m] - wj[m:]  # SPEC §5
+    velocities = dl_dq @ v if v is not None else np.zeros(m)
+    return MuscleGeometry(
+        lengths=lengths,
+        velocities=velocities,
+        moment_arms=-dl_dq.T,
+        directions=u,
+        origins_world=p_o,
+        insertions_world=p_i,
+    )
+
+
+def _cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (n, 3) arrays (``np.cross`` without its per-call overhead)."""
+    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
+    b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
+    return np.stack((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0), axis=-1)
 
 
 def muscle_geometry(bird: Bird, q: np.ndarray, v: np.ndarray | None = None) -> MuscleGeometry:

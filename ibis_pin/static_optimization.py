@@ -10,9 +10,13 @@ F_act = F_iso f_l f_v cos α and F_pas = F_iso (f_PE − f_BE) cos α at the fib
 by the motion (as OpenSim's static optimisation). Reserve torques r take what the muscles
 cannot produce, at a high price.
 
-Two paths solve the same problem: :class:`WingQP` keeps one persistent OSQP instance per
-wing and warm-starts it along the cycle (default, fast); :func:`solve_frame_qpsolvers` calls
-``qpsolvers.solve_qp`` with any installed backend by name, frame by frame.
+Several paths solve the same problem: :class:`WingQP` keeps one persistent OSQP instance per
+wing and warm-starts it along the cycle (default); :class:`ibis_pin.box_qp.ActiveSetWingQP`
+solves it exactly by a warm-started active set, frame after frame (used by CMC);
+:func:`ibis_pin.box_qp.solve_box_qp_batch` runs that active set on all frames at once
+(``solve_sequence(..., solver="active-set-batch")``, the fastest offline path);
+:func:`solve_frame_qpsolvers` calls ``qpsolvers.solve_qp`` with any installed backend by
+name, frame by frame.
 """
 
 from __future__ import annotations
@@ -56,6 +60,21 @@ def check_frame(moment_arms: np.ndarray, f_active: np.ndarray, f_passive: np.nda
     """Raise :class:`ParameterError` unless the frame's arrays have matching shapes and are finite."""
     n, m = moment_arms.shape
     for name, arr, shape in (("f_active", f_active, (m,)), ("f_passive", f_passive, (m,)), ("tau", tau, (n,))):
+        if arr.shape != shape:
+            raise ParameterError(name, f"must have shape {shape}, got {arr.shape}")
+    for name, arr in (("moment_arms", moment_arms), ("f_active", f_active), ("f_passive", f_passive), ("tau", tau)):
+        if not np.all(np.isfinite(arr)):
+            raise ParameterError(name, "contains NaN or infinite values")
+    if np.any(f_active < 0.0):
+        raise ParameterError("f_active", "active force capacity must be >= 0")
+
+
+def check_frames(moment_arms: np.ndarray, f_active: np.ndarray, f_passive: np.ndarray, tau: np.ndarray) -> None:
+    """:func:`check_frame` for k frames at once: R (k × n × m), forces (k × m), τ (k × n)."""
+    if moment_arms.ndim != 3:
+        raise ParameterError("moment_arms", f"must have shape (k, n, m), got {moment_arms.shape}")
+    k, n, m = moment_arms.shape
+    for name, arr, shape in (("f_active", f_active, (k, m)), ("f_passive", f_passive, (k, m)), ("tau", tau, (k, n))):
         if arr.shape != shape:
             raise ParameterError(name, f"must have shape {shape}, got {arr.shape}")
     for name, arr in (("moment_arms", moment_arms), ("f_active", f_active), ("f_passive", f_passive), ("tau", tau)):
@@ -293,8 +312,11 @@ def solve_sequence(
         ``tau`` (k × n) [N m].
     :param wing_columns: per wing, (joint rows, muscle columns) into n and m.
     :param solver: ``"osqp-persistent"`` (default: one warm-started OSQP per wing),
-        ``"active-set"`` (exact warm-started active set, :mod:`ibis_pin.box_qp`), or the name
-        of any ``qpsolvers`` backend, solved from scratch each frame.
+        ``"active-set"`` (exact warm-started active set, :mod:`ibis_pin.box_qp`, frame after
+        frame), ``"active-set-batch"`` (the same exact active set on all k frames at once,
+        :func:`ibis_pin.box_qp.solve_box_qp_batch`: for offline analysis, where every frame
+        is known up front; ``solve_time_s`` is then the batch time shared equally by its
+        frames), or the name of any ``qpsolvers`` backend, solved from scratch each frame.
     """
     k, n, m = moment_arms.shape
     acts = np.empty((k, m))
@@ -302,31 +324,40 @@ def solve_sequence(
     status = np.empty((k, len(wing_columns)), dtype=object)
     times = np.empty((k, len(wing_columns)))
     persistent = {"osqp-persistent": WingQP}
-    if solver == "active-set":
-        from ibis_pin.box_qp import ActiveSetWingQP
+    if solver in ("active-set", "active-set-batch"):
+        from ibis_pin.box_qp import ActiveSetWingQP, solve_box_qp_batch
 
         persistent["active-set"] = ActiveSetWingQP
     elif solver not in persistent and solver not in qpsolvers.available_solvers:
         raise ParameterError(
             "solver",
-            f"{solver!r} is neither 'osqp-persistent', 'active-set' nor an installed qpsolvers backend "
-            f"{qpsolvers.available_solvers}",
+            f"{solver!r} is neither 'osqp-persistent', 'active-set', 'active-set-batch' nor an installed "
+            f"qpsolvers backend {qpsolvers.available_solvers}",
         )
-    wings = []
-    if solver in persistent:
-        wings = [persistent[solver](len(rows), len(cols), weights, a_min) for rows, cols in wing_columns]
-    for f in range(k):
+    if solver == "active-set-batch":
         for w, (rows, cols) in enumerate(wing_columns):
-            R = moment_arms[f][np.ix_(rows, cols)]
             t0 = time.perf_counter()
-            if wings:
-                a, r, st = wings[w].solve(R, f_active[f, cols], f_passive[f, cols], tau[f, rows])
-            else:
-                a, r, st = solve_frame_qpsolvers(
-                    R, f_active[f, cols], f_passive[f, cols], tau[f, rows], weights, a_min, solver
-                )
-            times[f, w] = time.perf_counter() - t0
-            acts[f, cols], res[f, rows], status[f, w] = a, r, st
+            a, r, st, _ = solve_box_qp_batch(
+                moment_arms[:, rows][:, :, cols], f_active[:, cols], f_passive[:, cols], tau[:, rows], weights, a_min
+            )
+            times[:, w] = (time.perf_counter() - t0) / k  # the batch's wall time shared by its frames
+            acts[:, cols], res[:, rows], status[:, w] = a, r, st
+    else:
+        wings = []
+        if solver in persistent:
+            wings = [persistent[solver](len(rows), len(cols), weights, a_min) for rows, cols in wing_columns]
+        for f in range(k):
+            for w, (rows, cols) in enumerate(wing_columns):
+                R = moment_arms[f][np.ix_(rows, cols)]
+                t0 = time.perf_counter()
+                if wings:
+                    a, r, st = wings[w].solve(R, f_active[f, cols], f_passive[f, cols], tau[f, rows])
+                else:
+                    a, r, st = solve_frame_qpsolvers(
+                        R, f_active[f, cols], f_passive[f, cols], tau[f, rows], weights, a_min, solver
+                    )
+                times[f, w] = time.perf_counter() - t0
+                acts[f, cols], res[f, rows], status[f, w] = a, r, st
     forces = acts * f_active + f_passive
     out = StaticOptimizationResult(
         joints=list(joints),

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 import qpsolvers
 
-from ibis_pin.box_qp import ActiveSetWingQP
+from ibis_pin.box_qp import ActiveSetWingQP, solve_box_qp_batch
 from ibis_pin.exceptions import ParameterError
 from ibis_pin.static_optimization import QPWeights, WingQP, solve_frame_qpsolvers, solve_sequence
 
 WEIGHTS = QPWeights(reserve_weight=1.0e3, reserve_reference_N_m=1.0)
-SOLVERS = ["osqp-persistent", "active-set"] + list(qpsolvers.available_solvers)
+SOLVERS = ["osqp-persistent", "active-set", "active-set-batch"] + list(qpsolvers.available_solvers)
 
 
 def frame(seed: int, n: int = 7, m: int = 10):
@@ -32,6 +32,9 @@ def run(solver, R, fa, fp, tau, a_min=0.0):
         return WingQP(*R.shape, WEIGHTS, a_min).solve(R, fa, fp, tau)
     if solver == "active-set":
         return ActiveSetWingQP(*R.shape, WEIGHTS, a_min).solve(R, fa, fp, tau)
+    if solver == "active-set-batch":
+        a, r, status, _ = solve_box_qp_batch(R[None], fa[None], fp[None], tau[None], WEIGHTS, a_min)
+        return a[0], r[0], status[0]
     return solve_frame_qpsolvers(R, fa, fp, tau, WEIGHTS, a_min, solver)
 
 
@@ -78,6 +81,46 @@ def test_paths_agree_with_bounds_active():
         assert res.failures() == 0, solver
         np.testing.assert_allclose(res.activations, ref.activations, atol=1e-5, err_msg=solver)
         assert res.torque_residual().max() <= 1e-9
+
+
+def _bounded_sequence(seed: int, k: int = 60):
+    """A smooth sequence of frames with both activation bounds active in many frames."""
+    rng, R, f_iso = frame(seed)
+    ph = np.arange(k)
+    args = (
+        R[None] * (1.0 + 0.1 * np.sin(0.2 * ph))[:, None, None],
+        f_iso[None] * (0.5 + 0.4 * np.cos(0.1 * ph))[:, None],
+        np.abs(rng.normal(size=(k, 10))),
+        np.array([R @ (f_iso * 1.5 * np.sin(0.3 * j + np.arange(10))) for j in ph]),
+    )
+    return args, [(np.arange(7), np.arange(10))], ([f"j{i}" for i in range(7)], [f"m{i}" for i in range(10)])
+
+
+@pytest.mark.parametrize("seed", [11, 12, 13])
+def test_batched_active_set_agrees_with_sequential_active_set(seed):
+    # performance path: all frames at once must give the frame-by-frame exact optimum
+    # (agreement to 1e-8 on activations; both are exact active-set solutions)
+    args, cols, names = _bounded_sequence(seed)
+    seq = solve_sequence(*args, WEIGHTS, 0.01, *names, cols, solver="active-set")
+    batch = solve_sequence(*args, WEIGHTS, 0.01, *names, cols, solver="active-set-batch")
+    hits = batch.bound_hits()
+    assert sum(h["lower"] for h in hits.values()) > 0 and sum(h["upper"] for h in hits.values()) > 0
+    assert batch.failures() == 0
+    np.testing.assert_allclose(batch.activations, seq.activations, atol=1e-8)
+    np.testing.assert_allclose(batch.reserves, seq.reserves, atol=1e-8)
+    assert batch.torque_residual().max() <= 1e-9
+
+
+def test_batched_active_set_falls_back_per_frame():
+    # frames not converged within max_pivots are solved exactly one by one
+    args, _, _ = _bounded_sequence(14, k=20)
+    a_ref, r_ref, status_ref, piv_ref = solve_box_qp_batch(*args, WEIGHTS, 0.01)
+    assert piv_ref.max() >= 1  # some frames need pivots, so max_pivots=1 forces fallbacks
+    a, r, status, piv = solve_box_qp_batch(*args, WEIGHTS, 0.01, max_pivots=1)
+    assert (piv == -1).any() and all(str(s).startswith("solved") for s in status)
+    assert all("fallback" in s for s in status[piv == -1])
+    np.testing.assert_allclose(a, a_ref, atol=1e-8)
+    np.testing.assert_allclose(r, r_ref, atol=1e-8)
 
 
 def test_torque_beyond_capacity_goes_to_reserves_without_nan():

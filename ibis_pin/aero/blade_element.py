@@ -25,6 +25,7 @@ per evaluation and a fixed number (7) of frame look-ups, never a loop over strip
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 
@@ -187,6 +188,39 @@ class BladeElementModel:
         self._simple_fext = len(set(joints)) == len(joints) and all(
             pl.isIdentity() for pl in placements
         )
+        self._fext_template = pin.StdVec_Force()
+        self._fext_template.extend(self._zero_forces)
+        self._precompute_strip_maps()
+
+    def _precompute_strip_maps(self) -> None:
+        """Constant linear maps of the hot path (one matmul instead of per-strip gathers).
+
+        ``_vel_map`` (2n × 36): segment-frame spatial velocities (6 segments × (v, ω)) →
+        strip point velocity (v_x − ω_z y, v_z + ω_x y) in the chord plane;
+        ``_wind_map`` (2n × 18): wind in the 6 segment frames → its chord-plane components
+        at each strip; ``_wrench_map`` (36 × 2n): strip forces (f_x, f_z) → per segment
+        (f_x, 0, f_z, y f_z, 0, −y f_x) about the segment origin (segment frame).
+        """
+        seg, y = self._seg, self._y
+        n, n_seg = seg.size, len(self._frame_ids)
+        strips = np.arange(n)
+        vel = np.zeros((2, n, n_seg, 6))
+        vel[0, strips, seg, 0], vel[0, strips, seg, 5] = 1.0, -y
+        vel[1, strips, seg, 2], vel[1, strips, seg, 3] = 1.0, y
+        wind = np.zeros((2, n, n_seg, 3))
+        wind[0, strips, seg, 0] = wind[1, strips, seg, 2] = 1.0
+        wrench = np.zeros((n_seg, 6, 2, n))
+        wrench[seg, 0, 0, strips], wrench[seg, 2, 1, strips] = 1.0, 1.0
+        wrench[seg, 3, 1, strips], wrench[seg, 5, 0, strips] = y, -y
+        self._vel_map = vel.reshape(2 * n, n_seg * 6)
+        self._wind_map = wind.reshape(2 * n, n_seg * 3)
+        self._wrench_map = wrench.reshape(n_seg * 6, 2 * n)
+        self._half_rho = 0.5 * self.air_density_kg_m3
+        n_right = int(self._right.sum())
+        # strips of the right wing first (StripLayout order): slices instead of masks
+        self._right_slice = slice(0, n_right) if self._right[:n_right].all() else self._right
+        self._left_slice = slice(n_right, n) if self._right[:n_right].all() else ~self._right
+        self._chord_plane_rows = np.array([0, 2])
 
     def evaluate(self, q: np.ndarray, v: np.ndarray, wind_m_s: np.ndarray | None = None) -> AeroLoads:
         """Aerodynamic loads for configuration ``q`` and velocity ``v`` (Pinocchio order;
@@ -198,43 +232,48 @@ class BladeElementModel:
         (v_x − ω_z y, v_y, v_z + ω_x y) and the spanwise air velocity is simply the y
         component, which is dropped.
         """
-        model, data, lay = self.model, self.data, self.layout
-        wind = np.zeros(3) if wind_m_s is None else np.asarray(wind_m_s, dtype=float)
+        model, data = self.model, self.data
         pin.forwardKinematics(model, data, q, v)
         pin.updateFramePlacements(model, data)
-        n_seg = len(self._frame_ids)
-        rot, origin = np.empty((n_seg, 3, 3)), np.empty((n_seg, 3))
-        vel_local = np.empty((n_seg, 6))
-        for k, fid in enumerate(self._frame_ids):
-            placement = data.oMf[fid]
-            rot[k], origin[k] = placement.rotation, placement.translation
-            vel_local[k] = pin.getFrameVelocity(model, data, fid, pin.LOCAL).vector
-        wind_local = rot.transpose(0, 2, 1) @ wind  # (6, 3): w in each segment frame
+        oMf = data.oMf
+        frames = [oMf[fid] for fid in self._frame_ids]
+        rot = np.array([pl.rotation for pl in frames])  # (6, 3, 3) segment → earth
+        origin = np.array([pl.translation for pl in frames])
+        vel_local = np.array([pin.getFrameVelocity(model, data, fid, pin.LOCAL).vector for fid in self._frame_ids])
 
-        seg, y = self._seg, self._y
-        vx = vel_local[seg, 0] - vel_local[seg, 5] * y  # strip point velocity, segment frame
-        vz = vel_local[seg, 2] + vel_local[seg, 3] * y
-        ux = wind_local[seg, 0] - vx  # air velocity relative to the strip, chord plane
-        uz = wind_local[seg, 2] - vz
+        # chord-plane air velocity u = (u_x, u_z) relative to each strip, segment frames
+        v_strip = self._vel_map @ vel_local.ravel()  # (v_x − ω_z y, v_z + ω_x y) per strip
+        if wind_m_s is None:
+            wind = np.zeros(3)
+            u = 0.0 - v_strip  # (not −v: keeps +0 at rest, so α matches atan2(−0, −0) rules)
+        else:
+            wind = np.asarray(wind_m_s, dtype=float)
+            u = self._wind_map @ (wind @ rot).ravel() - v_strip  # w in each segment frame: Rᵀ w
+        n = self._y.size
+        u = u.reshape(2, n)
+        v_strip = v_strip.reshape(2, n)
+        ux, uz = u
         speed = np.hypot(ux, uz)
         alpha = np.arctan2(-uz, -ux)
-        reynolds = speed * lay.chord_m / self.kinematic_viscosity_m2_s
+        reynolds = speed * self.layout.chord_m / self.kinematic_viscosity_m2_s
         cl, cd = self.polar.coefficients_unchecked(alpha, reynolds)
-        q_s = 0.5 * self.air_density_kg_m3 * speed * self._area  # ½ρ‖u‖ S (one ‖u‖ in û)
-        lift_x, lift_z = -q_s * cl * uz, q_s * cl * ux  # L ∥ û × ŷ = (−u_z, 0, u_x)/‖u‖
-        drag_x, drag_z = q_s * cd * ux, q_s * cd * uz  # D ∥ û
-        fx, fz = lift_x + drag_x, lift_z + drag_z
-        power = float(np.sum(fx * vx + fz * vz))  # F·v, F has no spanwise component
+        q_s = self._half_rho * speed * self._area  # ½ρ‖u‖ S (one ‖u‖ in û)
+        # per strip, chord-plane components (x, z) of lift ∥ û × ŷ = (−u_z, u_x)/‖u‖, drag ∥ û
+        lift_xz = (q_s * cl) * np.stack((-uz, ux))
+        drag_xz = (q_s * cd) * u
+        f_xz = lift_xz + drag_xz
+        power = float(np.vdot(f_xz, v_strip))  # F·v, F has no spanwise component
 
-        rot_s = rot[seg]
-        e_chord, e_span, e_normal = rot_s[:, :, 0], rot_s[:, :, 1], rot_s[:, :, 2]
-        points = origin[seg] + e_span * y[:, None]
-        lift = e_chord * lift_x[:, None] + e_normal * lift_z[:, None]
-        drag = e_chord * drag_x[:, None] + e_normal * drag_z[:, None]
+        # earth-frame vectors: [lift, drag, u⊥] of every strip in one product with (ĉ, n̂)
+        rot_s = rot[self._seg]
+        chord_plane = rot_s[:, :, ::2]  # (n, 3, 2): ĉ and n̂ columns
+        u_masked = u * (speed > 0.0)
+        earth = chord_plane @ np.stack((lift_xz, drag_xz, u_masked)).transpose(2, 1, 0)  # (n, 3, 3)
+        lift, drag, u_perp = earth[:, :, 0], earth[:, :, 1], earth[:, :, 2]
         force = lift + drag
-        u_perp = (e_chord * ux[:, None] + e_normal * uz[:, None]) * (speed > 0.0)[:, None]
+        points = origin[self._seg] + rot_s[:, :, 1] * self._y[:, None]
 
-        body = data.oMf[self.body_frame_id]
+        body = oMf[self.body_frame_id]
         p_body = body.translation
         v_body = pin.getFrameVelocity(model, data, self.body_frame_id, pin.LOCAL_WORLD_ALIGNED).linear
         if self.include_body_drag:
@@ -244,11 +283,13 @@ class BladeElementModel:
         else:
             d_body = np.zeros(3)
 
-        wing_force_right = force[self._right].sum(axis=0)
-        wing_force_left = force[~self._right].sum(axis=0)
-        moment = cross_rows(points - p_body, force).sum(axis=0)  # body drag acts at the CoG
+        wing_force_right = force[self._right_slice].sum(axis=0)
+        wing_force_left = force[self._left_slice].sum(axis=0)
+        # Σ r × F (body drag acts at the CoG) from the antisymmetric part of Σ r Fᵀ
+        rf = (points - p_body).T @ force
+        moment = np.array((rf[1, 2] - rf[2, 1], rf[2, 0] - rf[0, 2], rf[0, 1] - rf[1, 0]))
 
-        fext = self._fext(fx, fz, y, body.rotation.T @ d_body)
+        fext = self._fext_from_strips(f_xz, body.rotation.T @ d_body)
         return AeroLoads(
             points_m=points,
             air_velocity_m_s=u_perp,
@@ -268,6 +309,18 @@ class BladeElementModel:
             fext=fext,
         )
 
+    def _fext_from_strips(self, f_xz: np.ndarray, d_body_local: np.ndarray):
+        """:meth:`_fext` from the stacked chord-plane strip forces (2 × n), by one product
+        with the constant segment-wrench map."""
+        wrench = (self._wrench_map @ f_xz.ravel()).reshape(-1, 6)
+        if not self._simple_fext:
+            return self._fext_from_wrenches(wrench, d_body_local)
+        fext = copy.copy(self._fext_template)
+        for j, w in zip(self._joint_ids, wrench, strict=True):
+            fext[j] = pin.Force(w)
+        fext[self.body_joint_id] = pin.Force(d_body_local, np.zeros(3))
+        return fext
+
     def _fext(self, fx: np.ndarray, fz: np.ndarray, y: np.ndarray, d_body_local: np.ndarray):
         """Strip and body forces as one spatial force per joint, in the joint's frame.
 
@@ -277,8 +330,12 @@ class BladeElementModel:
         sums = np.add.reduceat(np.stack((fx, fz, y * fz, -y * fx)), self.layout.segment_starts, axis=1)
         wrench = np.zeros((sums.shape[1], 6))
         wrench[:, 0], wrench[:, 2], wrench[:, 3], wrench[:, 5] = sums
-        fext = pin.StdVec_Force()
-        fext.extend(self._zero_forces)
+        return self._fext_from_wrenches(wrench, d_body_local)
+
+    def _fext_from_wrenches(self, wrench: np.ndarray, d_body_local: np.ndarray):
+        """Per-segment wrenches (6 × 6, segment frames) and the body drag (body frame) as
+        Pinocchio ``fext`` (one spatial force per joint, in the joint's frame)."""
+        fext = copy.copy(self._fext_template)
         jb = self.body_joint_id
         body_force = pin.Force(d_body_local, np.zeros(3))
         if self._simple_fext:

@@ -90,9 +90,9 @@ class Polar:
         cd_re = self.cd0_reynolds_coefficient / np.sqrt(np.maximum(reynolds, REYNOLDS_FLOOR))
         cl = self.lift_slope * x  # attached: C_L = a α_e
         cd = cd_re + k_lift * cl * cl  # C_D = 2.66/√Re + 0.03 C_L² + C_L²/(π e AR)
-        stalled = x > self.stall_angle
-        if not np.any(stalled):
+        if x.max(initial=0.0) <= self.stall_angle:  # (one reduction: the hot path is attached)
             return cl, cd
+        stalled = x > self.stall_angle
         a_s = self.stall_angle
         s_s, c_s = math.sin(a_s), math.cos(a_s)
         cl_s = self.lift_slope * a_s
@@ -127,14 +127,17 @@ class Polar:
         (the blade-element hot path)."""
         alpha_e = alpha - self.zero_lift_angle if self.zero_lift_angle else alpha
         x = np.abs(alpha_e)
-        if np.any(x > math.pi):
+        x_max = x.max(initial=0.0)
+        if x_max > math.pi:
             alpha_e = np.arctan2(np.sin(alpha_e), np.cos(alpha_e))  # wrap to [−π, π]
             x = np.abs(alpha_e)
-        reversed_flow = x > 0.5 * math.pi
-        if np.any(reversed_flow):
+        if x_max > 0.5 * math.pi:
+            reversed_flow = x > 0.5 * math.pi
             x = np.where(reversed_flow, math.pi - x, x)  # reflection C(α) ↔ C(π − α)
+            flip = (alpha_e < 0.0) != reversed_flow  # C_L odd in α_e, sign flip beyond π/2
+        else:
+            flip = alpha_e < 0.0
         cl, cd = self._first_quadrant(x, reynolds)
-        flip = (alpha_e < 0.0) != reversed_flow  # C_L odd in α_e, sign flip beyond π/2
         return np.where(flip, -cl, cl), cd
 
     def lift_coefficient_at_stall(self) -> float:
