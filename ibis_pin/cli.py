@@ -99,6 +99,9 @@ def build_parser() -> argparse.ArgumentParser:
         prog="ibis-pin",
         description="A bird in flapping flight as a musculoskeletal multibody system (Pinocchio).",
     )
+    from ibis_pin import __version__
+
+    parser.add_argument("--version", action="version", version=f"ibis-pin {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("info", help="masses, DOFs, muscles and derived quantities of the bird")
@@ -150,6 +153,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return args.func(args)
     except IbisPinError as exc:
         print(f"ibis-pin {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # unwritable output folder, full disk, …
+        where = f" ({exc.filename})" if exc.filename else ""
+        print(f"ibis-pin {args.command}: error: {exc.strerror or exc}{where}", file=sys.stderr)
         return 2
 
 

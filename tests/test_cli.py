@@ -98,3 +98,18 @@ def test_simulate_command_writes_spec_keys(tmp_path, capsys):
 def test_simulate_bad_duration(tmp_path, capsys):
     assert main(["simulate", "--duration", "0", "--out", str(tmp_path / "x")]) == 2
     assert "duration_s: must be > 0" in capsys.readouterr().err
+
+
+def test_unwritable_output_is_a_clear_error(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    assert main(["urdf", "--out", str(blocker / "bird.urdf")]) == 2
+    err = capsys.readouterr().err
+    assert "ibis-pin urdf: error:" in err and "Traceback" not in err
+
+
+def test_version(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--version"])
+    assert exit_info.value.code == 0
+    assert "ibis-pin 0.1.0" in capsys.readouterr().out
