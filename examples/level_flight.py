@@ -25,7 +25,8 @@ from ibis_pin.flight import fly
 from ibis_pin.kinematics import Table51Gait
 from ibis_pin.model import load_bird
 from ibis_pin.morphology import mean_chord
-from ibis_pin.plots_flight import close_all, flight_figures, speed_sweep_figure
+from ibis_pin.plots_common import close_all
+from ibis_pin.plots_flight import flight_figures, speed_sweep_figure
 from ibis_pin.results import save_figure
 from ibis_pin.trim import trim
 

@@ -22,7 +22,8 @@ from ibis_pin.kinematics import Table51Gait
 from ibis_pin.model import load_bird
 from ibis_pin.morphology import mean_chord
 from ibis_pin.params import BirdParams
-from ibis_pin.plots_flight import close_all, flight_figures
+from ibis_pin.plots_common import close_all
+from ibis_pin.plots_flight import flight_figures
 from ibis_pin.plots_inverse import inverse_figures
 from ibis_pin.results import write_run
 from ibis_pin.trim import TrimResult, trim_with_continuation

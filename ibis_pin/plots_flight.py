@@ -15,6 +15,7 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from ibis_pin.flight import FlightResult  # noqa: E402
+from ibis_pin.plots_common import finish_axes  # noqa: E402
 
 _COMPONENTS = ("x (forward)", "y (right)", "z (down)")
 _COLORS = ("tab:blue", "tab:green", "tab:red")
@@ -37,11 +38,13 @@ def wing_force_figure(result: FlightResult) -> Figure:
     fig, ax = plt.subplots(figsize=(7, 4))
     _components(ax, phase, result.wing_force_right_N[sl], "right wing")
     _components(ax, phase, result.wing_force_N[sl], "both wings", "--")
-    ax.set_xlabel("t / T [-]")
-    ax.set_ylabel("aerodynamic force [N]")
-    ax.set_title("Wing aerodynamic force, earth frame (z down)")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
+    finish_axes(
+        ax,
+        "t / T [-]",
+        "aerodynamic force [N]",
+        "Wing aerodynamic force, earth frame (z down)",
+        legend=dict(fontsize=7, ncol=2),
+    )
     return fig
 
 
@@ -50,11 +53,7 @@ def body_drag_figure(result: FlightResult) -> Figure:
     sl, phase = _last_cycle(result)
     fig, ax = plt.subplots(figsize=(7, 4))
     _components(ax, phase, result.body_drag_N[sl], "body drag")
-    ax.set_xlabel("t / T [-]")
-    ax.set_ylabel("body drag [N]")
-    ax.set_title("Body drag (thesis §3.1.2), earth frame")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    finish_axes(ax, "t / T [-]", "body drag [N]", "Body drag (thesis §3.1.2), earth frame", legend=dict(fontsize=8))
     return fig
 
 
@@ -68,11 +67,13 @@ def force_over_weight_figure(result: FlightResult) -> Figure:
         ax.plot(phase, ratio[:, k], color=_COLORS[k], label=f"F_{'xyz'[k]}/W")
         ax.axhline(mean[k], color=_COLORS[k], ls=":", label=f"mean F_{'xyz'[k]}/W = {mean[k]:.4f}")
     ax.axhline(-1.0, color="k", lw=0.8, ls="--", label="−1 (weight balance, z down)")
-    ax.set_xlabel("t / T [-]")
-    ax.set_ylabel("aerodynamic force / weight [-]")
-    ax.set_title("Aerodynamic force over weight (wings + body)")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7)
+    finish_axes(
+        ax,
+        "t / T [-]",
+        "aerodynamic force / weight [-]",
+        "Aerodynamic force over weight (wings + body)",
+        legend=dict(fontsize=7),
+    )
     return fig
 
 
@@ -91,11 +92,13 @@ def pitching_moment_figure(result: FlightResult, mean_chord_m: float) -> Figure:
     if "base_pitch" in result.locked_dofs:
         hold = result.column("base_pitch", "tau")[sl] / scale
         ax.plot(phase, hold, color="tab:gray", ls="--", label="pitch holding moment / (W c̄)")
-    ax.set_xlabel("t / T [-]")
-    ax.set_ylabel("pitching moment / (W c̄) [-]")
-    ax.set_title("Pitching moment about the body CoG (nose up > 0)")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7)
+    finish_axes(
+        ax,
+        "t / T [-]",
+        "pitching moment / (W c̄) [-]",
+        "Pitching moment about the body CoG (nose up > 0)",
+        legend=dict(fontsize=7),
+    )
     return fig
 
 
@@ -105,11 +108,13 @@ def acceleration_phase_figure(result: FlightResult) -> Figure:
     fig, ax = plt.subplots(figsize=(5, 5))
     ax.plot(acc[:, 0], -acc[:, 2], color="tab:blue")
     ax.plot(acc[0, 0], -acc[0, 2], "o", color="tab:green", label="t = 0")
-    ax.set_xlabel("horizontal acceleration a_x [m/s²]")
-    ax.set_ylabel("vertical acceleration −a_z (up) [m/s²]")
-    ax.set_title("Acceleration phase diagram (body CoG)")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    finish_axes(
+        ax,
+        "horizontal acceleration a_x [m/s²]",
+        "vertical acceleration −a_z (up) [m/s²]",
+        "Acceleration phase diagram (body CoG)",
+        legend=dict(fontsize=8),
+    )
     return fig
 
 
@@ -120,11 +125,13 @@ def velocity_phase_figure(result: FlightResult) -> Figure:
     fig, ax = plt.subplots(figsize=(5, 5))
     ax.plot(vel[:, 0], -vel[:, 2], color="tab:blue")
     ax.plot(mean[0], -mean[2], "x", color="tab:red", ms=9, label=f"mean ({mean[0]:.3f}, {-mean[2]:.4f}) m/s")
-    ax.set_xlabel("horizontal velocity v_x [m/s]")
-    ax.set_ylabel("vertical velocity −v_z (up) [m/s]")
-    ax.set_title("Velocity phase diagram (body CoG)")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    finish_axes(
+        ax,
+        "horizontal velocity v_x [m/s]",
+        "vertical velocity −v_z (up) [m/s]",
+        "Velocity phase diagram (body CoG)",
+        legend=dict(fontsize=8),
+    )
     return fig
 
 
@@ -133,10 +140,7 @@ def flight_path_figure(result: FlightResult) -> Figure:
     pos = result.base_position()
     fig, ax = plt.subplots(figsize=(8, 3.5))
     ax.plot(pos[:, 0], -pos[:, 2] * 1e3, color="tab:blue")
-    ax.set_xlabel("distance x [m]")
-    ax.set_ylabel("altitude −z [mm]")
-    ax.set_title(f"Flight path over {result.cycles} wingbeat(s)")
-    ax.grid(True, alpha=0.3)
+    finish_axes(ax, "distance x [m]", "altitude −z [mm]", f"Flight path over {result.cycles} wingbeat(s)")
     return fig
 
 
@@ -146,11 +150,9 @@ def kinematics_figure(result: FlightResult) -> Figure:
     fig, ax = plt.subplots(figsize=(7, 4))
     for name in result.wing_joint_names[: len(result.wing_joint_names) // 2]:
         ax.plot(phase, np.degrees(result.column(name, "q")[sl]), label=name)
-    ax.set_xlabel("t / T [-]")
-    ax.set_ylabel("joint angle [deg]")
-    ax.set_title("Wing kinematics (both wings alike)")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
+    finish_axes(
+        ax, "t / T [-]", "joint angle [deg]", "Wing kinematics (both wings alike)", legend=dict(fontsize=7, ncol=2)
+    )
     return fig
 
 
@@ -160,11 +162,13 @@ def joint_torque_figure(result: FlightResult) -> Figure:
     fig, ax = plt.subplots(figsize=(7, 4))
     for name in result.wing_joint_names[: len(result.wing_joint_names) // 2]:
         ax.plot(phase, result.column(name, "tau")[sl], label=name)
-    ax.set_xlabel("t / T [-]")
-    ax.set_ylabel("joint torque [N m]")
-    ax.set_title("Right-wing joint torques from the hybrid dynamics")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
+    finish_axes(
+        ax,
+        "t / T [-]",
+        "joint torque [N m]",
+        "Right-wing joint torques from the hybrid dynamics",
+        legend=dict(fontsize=7, ncol=2),
+    )
     return fig
 
 
@@ -194,25 +198,19 @@ def speed_sweep_figure(
     ax = axes[0, 0]
     for name, values in amplitudes_deg.items():
         ax.plot(speeds_m_s, values, "o-", label=name)
-    ax.set_xlabel("flight speed V [m/s]")
-    ax.set_ylabel("trimmed parameter [deg]")
-    ax.set_title("Trimmed Table 5.1 parameters")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    finish_axes(
+        ax, "flight speed V [m/s]", "trimmed parameter [deg]", "Trimmed Table 5.1 parameters", legend=dict(fontsize=8)
+    )
     if force_over_weight is not None:
         ax = axes[0, 1]
         for k in (0, 2):
             ax.plot(speeds_m_s, force_over_weight[:, k], "o-", color=_COLORS[k], label=f"mean F_{'xyz'[k]}/W")
-        ax.set_xlabel("flight speed V [m/s]")
-        ax.set_ylabel("cycle-mean aerodynamic force / weight [-]")
-        ax.set_title("Cycle-averaged forces")
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
+        finish_axes(
+            ax,
+            "flight speed V [m/s]",
+            "cycle-mean aerodynamic force / weight [-]",
+            "Cycle-averaged forces",
+            legend=dict(fontsize=8),
+        )
     fig.tight_layout()
     return fig
-
-
-def close_all(figures: dict[str, Figure]) -> None:
-    """Release the figures' memory."""
-    for fig in figures.values():
-        plt.close(fig)

@@ -18,6 +18,7 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from ibis_pin.forward import ForwardResult  # noqa: E402
+from ibis_pin.plots_common import finish_axes  # noqa: E402
 
 #: Reserve share criterion of issue 7 (reserve RMS ≤ 10 % of the joint-torque RMS).
 RESERVE_SHARE_LIMIT = 0.10
@@ -47,11 +48,7 @@ def tracking_error_figure(result: ForwardResult, reference) -> Figure:
     for k in range(7):
         name = result.wing_joint_names[k]
         ax.plot(result.t, err[:, k], lw=0.8, label=f"{name} (RMS {rms[name]:.3f}°)")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("q − q_ref [deg]")
-    ax.set_title("Tracking error, right wing")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
+    finish_axes(ax, "t [s]", "q − q_ref [deg]", "Tracking error, right wing", legend=dict(fontsize=7, ncol=2))
     return fig
 
 
@@ -111,11 +108,7 @@ def muscle_force_figure(result: ForwardResult) -> Figure:
     fig, ax = plt.subplots(figsize=(8, 4))
     for k in range(10):
         ax.plot(result.t, result.muscle_force[:, k], lw=0.8, label=result.muscle_names[k])
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("F_mtu [N]")
-    ax.set_title("Muscle–tendon forces (right wing)")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, ncol=5)
+    finish_axes(ax, "t [s]", "F_mtu [N]", "Muscle–tendon forces (right wing)", legend=dict(fontsize=7, ncol=5))
     return fig
 
 
@@ -128,11 +121,7 @@ def body_velocity_figure(result: ForwardResult, target_speed_m_s: float | None =
         ax.plot(result.t, vel[:, k], color=color, lw=1.0, label=label)
     if target_speed_m_s is not None and math.isfinite(target_speed_m_s):
         ax.axhline(target_speed_m_s, color="k", ls="--", lw=0.8, label="target speed")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("velocity [m/s]")
-    ax.set_title("Body velocity")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    finish_axes(ax, "t [s]", "velocity [m/s]", "Body velocity", legend=dict(fontsize=8))
     return fig
 
 
@@ -147,9 +136,3 @@ def forward_figures(result: ForwardResult, reference, target_speed_m_s: float | 
         "muscle_forces": muscle_force_figure(result),
         "body_velocity": body_velocity_figure(result, target_speed_m_s),
     }
-
-
-def close_all(figures: dict[str, Figure]) -> None:
-    """Release the figures' memory."""
-    for fig in figures.values():
-        plt.close(fig)

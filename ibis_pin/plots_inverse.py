@@ -10,6 +10,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ibis_pin.inverse import InverseResult  # noqa: E402
+from ibis_pin.plots_common import finish_axes  # noqa: E402
 
 
 def _phase(inv: InverseResult) -> np.ndarray:
@@ -26,11 +27,8 @@ def muscle_forces_figure(inv: InverseResult):
     x = _phase(inv)
     for i in _right(inv):
         ax.plot(x, inv.forces[:, i], label=inv.muscle_names[i][:-2])
-    ax.set_xlabel("wingbeat phase t/T [-]")
-    ax.set_ylabel("muscle-tendon force F_mtu [N]")
-    ax.set_title("Muscle forces, right wing (static optimisation)")
-    ax.legend(ncol=5, fontsize=8)
-    ax.grid(alpha=0.3)
+    finish_axes(ax, "wingbeat phase t/T [-]", "muscle-tendon force F_mtu [N]",
+                "Muscle forces, right wing (static optimisation)", legend=dict(ncol=5, fontsize=8))
     return fig
 
 
@@ -78,11 +76,8 @@ def power_figure(inv: InverseResult):
     ax.plot(x, inv.ce_power.sum(axis=1), label="muscle CE power Σ P_CE")
     ax.plot(x, (inv.pe_power + inv.be_power).sum(axis=1), label="passive elements Σ (P_PE + P_BE)")
     ax.plot(x, inv.reserve_power, label="reserve power Σ r q̇")
-    ax.set_xlabel("wingbeat phase t/T [-]")
-    ax.set_ylabel("power [W]")
-    ax.set_title("Power over the wingbeat (both wings)")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
+    finish_axes(ax, "wingbeat phase t/T [-]", "power [W]", "Power over the wingbeat (both wings)",
+                legend=dict(fontsize=8))
     return fig
 
 

@@ -24,7 +24,8 @@ from ibis_pin.forward import ForwardDynamics, ForwardResult, ForwardSetup, simul
 from ibis_pin.inverse import static_optimization
 from ibis_pin.model import load_bird
 from ibis_pin.params import BirdParams
-from ibis_pin.plots_forward import close_all, forward_figures
+from ibis_pin.plots_common import close_all
+from ibis_pin.plots_forward import forward_figures
 from ibis_pin.results import write_run
 from ibis_pin.trim import TrimResult, trim_with_continuation
 from ibis_pin.validation import positive_number
