@@ -6,7 +6,12 @@ Prints (never asserts):
 - the time of each stage per frame;
 - µs per wing QP: persistent warm-started OSQP (default), exact warm-started active set
   frame by frame, the same exact active set on all frames at once (``"active-set-batch"``,
-  batch wall time / (frames × wings)), and ``qpsolvers.solve_qp`` from scratch each frame.
+  batch wall time / (frames × wings)), and ``qpsolvers.solve_qp`` from scratch each frame;
+- the batched pipeline end to end (:func:`ibis_pin.inverse.inverse_pipeline`: batched
+  dynamics + aero, geometry from the shared kinematics, fibre state, batched QPs), both from
+  the FlightResult (RNEA of the known motion) and from the free states (hybrid solve with
+  CRBA), best and median of several repeats, with its stages;
+- the load average (``/proc/loadavg``): the machine is shared, figures vary with it.
 
 Run:  python benchmarks/bench_inverse.py
 Targets (issue 5, 2-core machine): >= 5,000 frames/s pipeline, <= 50 µs per wing QP.
@@ -21,7 +26,8 @@ import numpy as np
 
 import ibis_pin
 from ibis_pin.flight import HybridDynamics, fly
-from ibis_pin.inverse import path_history, rigid_tendon_fibre_state
+from ibis_pin.inverse import inverse_pipeline, path_history, rigid_tendon_fibre_state
+from ibis_pin.paths import attachment_geometry_from_kinematics
 from ibis_pin.static_optimization import QPWeights, solve_sequence
 from ibis_pin.trim import trim
 
@@ -75,11 +81,74 @@ def main() -> None:
     for solver in ("osqp-persistent", "active-set", "active-set-batch"):
         total = t_dyn + t_geo + t_fib + qp_times[solver]
         print(f"pipeline with {solver:16s}: {n / total:8.0f} frames/s (target >= 5000)")
+    batched_pipeline(bird, flight, tr, n, results["active-set"])
     diff = np.abs(results["osqp-persistent"].activations - results["active-set"].activations).max()
     print(f"max |a_osqp - a_active_set| = {diff:.2e}")
     diff = np.abs(results["active-set-batch"].activations - results["active-set"].activations).max()
     print(f"max |a_active_set_batch - a_active_set| = {diff:.2e}")
-    print(f"load average (1, 5, 15 min): {os.getloadavg()}")
+    print(f"load average (1, 5, 15 min): {os.getloadavg()}  /proc/loadavg: {_loadavg()}")
+
+
+def _loadavg() -> str:
+    with open("/proc/loadavg", encoding="ascii") as f:
+        return f.read().strip()
+
+
+def _repeat(fn, repeats: int = 7) -> tuple[float, float, object]:
+    """Best and median wall time [s] of ``repeats`` calls, and the last result."""
+    times, out = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return min(times), float(np.median(times)), out
+
+
+def batched_pipeline(bird, flight, tr, n: int, reference) -> None:
+    """Time :func:`inverse_pipeline` end to end and its stages (frames/s, µs/frame)."""
+    sl = slice(0, n)
+    flight_n = _first_samples(flight, n)
+    dyn = HybridDynamics(bird, tr.gait, tr.setup)
+    free = [bird.v_index[d] for d in dyn.free_dofs]
+    t, qf, vf = flight.t[sl], flight.q[sl][:, free], flight.v[sl][:, free]
+    print(f"batched pipeline (inverse_pipeline, active-set-batch), {n} frames; load {_loadavg()}")
+    best_f, med_f, res_f = _repeat(lambda: inverse_pipeline(bird, flight_n))
+    best_h, med_h, res_h = _repeat(lambda: inverse_pipeline(bird, dyn, t, qf, vf))
+    for label, best, med in (("from FlightResult (RNEA)", best_f, med_f), ("hybrid solve (RNEA+CRBA)", best_h, med_h)):
+        print(f"  {label:28s} {n / best:8.0f} frames/s best, {n / med:8.0f} median  (target >= 5000)")
+    # stages of the hybrid-solve path
+    joints = bird.muscles.attachments.joint_list
+    b_dyn, m_dyn, batch = _repeat(lambda: dyn.instant_batch(t, qf, vf, extra_joints=joints))
+    b_inv, m_inv, _ = _repeat(lambda: dyn.inverse_batch(flight_n.q, flight_n.v, flight_n.a, extra_joints=joints))
+    b_geo, m_geo, g = _repeat(lambda: attachment_geometry_from_kinematics(bird.muscles.attachments,
+                                                                           batch.kinematics, batch.v))
+    ms, mm = bird.muscles, bird.params.muscle_model
+    b_fib, m_fib, fib = _repeat(lambda: rigid_tendon_fibre_state(g.lengths, g.velocities, ms.f_iso, ms.l_opt,
+                                                                 ms.l_slack_norm, ms.alpha0, mm))
+    b_kin, m_kin, _ = _repeat(lambda: dyn.aero.evaluate_batch(batch.q, batch.v, dyn.wind))
+    for label, best, med in (
+        ("dynamics + aero (hybrid)", b_dyn, m_dyn),
+        ("dynamics + aero (RNEA only)", b_inv, m_inv),
+        ("  of which aero alone", b_kin, m_kin),
+        ("geometry (shared kin.)", b_geo, m_geo),
+        ("fibre state", b_fib, m_fib),
+    ):
+        print(f"  {label:28s} {best / n * 1e6:9.1f} µs/frame best, {med / n * 1e6:9.1f} median")
+    diff = max(np.abs(res_f.activations - reference.activations[sl]).max(),
+               np.abs(res_h.activations - reference.activations[sl]).max())
+    print(f"  max |a_pipeline - a_active_set (per frame)| = {diff:.2e}")
+
+
+def _first_samples(flight, n: int):
+    """The flight restricted to its first n samples (the benchmark's frames)."""
+    import dataclasses
+
+    sl = slice(0, n)
+    fields = {f.name: getattr(flight, f.name) for f in dataclasses.fields(flight)}
+    for name, value in fields.items():
+        if isinstance(value, np.ndarray) and value.ndim >= 1 and value.shape[0] == flight.t.size:
+            fields[name] = value[sl]
+    return type(flight)(**fields)
 
 
 if __name__ == "__main__":

@@ -19,6 +19,13 @@ The free states are integrated with an error-controlled explicit Runge–Kutta m
 (``scipy.integrate.solve_ivp``, RK45 by default, tolerances 1e-9) together with quadratures of the
 joint work, aerodynamic work, aerodynamic impulse and the locked-DOF holding impulse, so
 that cycle means are as accurate as the integration.
+
+Many instants at once (inverse dynamics of a known motion): :meth:`HybridDynamics.instant_batch`
+and :meth:`HybridDynamics.inverse_batch` run per instant only ``computeJointJacobians``,
+``rnea`` (without ``fext``) and, for the hybrid solve, ``crba``; the aerodynamic loads are
+batched (:meth:`~ibis_pin.aero.blade_element.BladeElementModel.loads_batch`) and their
+generalised forces Σ_j J_jᵀ f_j added with numpy. RNEA is linear in the external forces,
+RNEA(q, q̇, q̈, f^ext) = RNEA(q, q̇, q̈) − Σ_j J_jᵀ f_j, so this is the same τ to round-off.
 """
 
 from __future__ import annotations
@@ -31,8 +38,9 @@ import numpy as np
 import pinocchio as pin
 from scipy.integrate import solve_ivp
 
-from ibis_pin.aero.blade_element import AeroLoads, BladeElementModel
+from ibis_pin.aero.blade_element import AeroLoads, AeroLoadsBatch, BladeElementModel
 from ibis_pin.exceptions import ParameterError, SolverError
+from ibis_pin.joint_kinematics import JointKinematics, cross_last, joint_kinematics
 from ibis_pin.kinematics import HarmonicGait, Table51Gait
 from ibis_pin.params import WING_JOINTS
 from ibis_pin.validation import dof_subset, vector3
@@ -108,6 +116,21 @@ class InstantDynamics:
     a: np.ndarray
     tau: np.ndarray
     loads: AeroLoads | None
+
+
+@dataclass(frozen=True)
+class DynamicsBatch:
+    """Hybrid dynamics at F instants: ``q`` (F × n_q) [m, rad], ``v``, ``a``, ``tau``
+    (F × n_v) as in :class:`InstantDynamics`; ``loads`` the batched aerodynamic loads (or
+    None); ``kinematics`` the joint placements and Jacobians gathered on the way (its
+    joints include any ``extra_joints`` asked for, e.g. the muscle attachment joints)."""
+
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    tau: np.ndarray
+    loads: AeroLoadsBatch | None
+    kinematics: JointKinematics
 
 
 class HybridDynamics:
@@ -211,6 +234,87 @@ class HybridDynamics:
             raise SolverError(f"non-finite accelerations or torques at t = {t:.6g} s")
         return InstantDynamics(q=q, v=v, a=a, tau=tau, loads=loads)
 
+    def prescribed_states(
+        self, t: np.ndarray, q_free: np.ndarray, v_free: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """q, q̇, q̈ (F × n_v) at times ``t`` (F,) [s] with the free coordinates ``q_free``
+        and rates ``v_free`` (F × n_free) and q̈_f = 0: the gait (thesis §5.1) on the wings,
+        the base pose on the locked DOFs, as :meth:`instant` builds them."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        n, nv = t.size, self.model.nv
+        q_free = np.asarray(q_free, dtype=float).reshape(n, self.n_free)
+        v_free = np.asarray(v_free, dtype=float).reshape(n, self.n_free)
+        arg = self._omega * t[:, None] + self._phase
+        s, c = np.sin(arg), np.cos(arg)
+        q = np.tile(self._q_template, (n, 1))
+        v = np.zeros((n, nv))
+        a = np.zeros((n, nv))
+        q[:, self._wing_r], q[:, self._wing_l] = (q_w := self._mean + self._amp * s), q_w
+        v[:, self._wing_r], v[:, self._wing_l] = (qd_w := self._amp_w * c), qd_w
+        a[:, self._wing_r], a[:, self._wing_l] = (qdd_w := -self._amp_w2 * s), qdd_w
+        q[:, self.idx_free] = q_free
+        v[:, self.idx_free] = v_free
+        return q, v, a
+
+    def instant_batch(
+        self, t: np.ndarray, q_free: np.ndarray, v_free: np.ndarray, extra_joints=()
+    ) -> DynamicsBatch:
+        """:meth:`instant` at F times ``t`` [s] with free states ``q_free``, ``v_free``
+        (F × n_free): q̈_f = −M_ff⁻¹ τ⁰_f and τ = τ⁰ + M_{:,f} q̈_f per instant, with
+        τ⁰ = RNEA(q, q̇, q̈|_{q̈_f=0}) − Σ_j J_jᵀ f_j (module doc).
+
+        :param extra_joints: Pinocchio joint ids whose kinematics to gather as well (returned
+            in :attr:`DynamicsBatch.kinematics`).
+        """
+        q, v, a = self.prescribed_states(t, q_free, v_free)
+        kin, loads, tau = self._rnea_batch(q, v, a, extra_joints, with_mass=bool(self.idx_free.size))
+        tau, mass = tau
+        free = self.idx_free
+        if free.size:
+            mass_cols = mass[:, self._upper_rows, self._upper_cols]  # M[:, free] from the upper triangle
+            a_free = _solve_small_batch(mass_cols[:, free], -tau[:, free])
+            a[:, free] = a_free
+            tau = tau + (mass_cols @ a_free[:, :, None])[..., 0]
+        if not (np.all(np.isfinite(a)) and np.all(np.isfinite(tau))):
+            bad = int(np.argmin(np.all(np.isfinite(a), axis=1) & np.all(np.isfinite(tau), axis=1)))
+            raise SolverError(f"non-finite accelerations or torques at t = {np.atleast_1d(t)[bad]:.6g} s")
+        return DynamicsBatch(q=q, v=v, a=a, tau=tau, loads=loads, kinematics=kin)
+
+    def inverse_batch(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, extra_joints=()) -> DynamicsBatch:
+        """Generalised forces τ (F × n_v) [N, N m] of a fully known motion q, q̇, q̈ (e.g. a
+        :class:`FlightResult`'s ``q``, ``v``, ``a``, whose q̈_f already solve the hybrid
+        dynamics): τ = RNEA(q, q̇, q̈) − Σ_j J_jᵀ f_j, the same τ as :meth:`instant` when q̈_f
+        are its accelerations. No mass matrix needed."""
+        q, v, a = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, v, a))
+        nv = self.model.nv
+        if q.shape[1:] != (self.model.nq,) or v.shape != (q.shape[0], nv) or a.shape != v.shape:
+            raise ParameterError("q, v, a", f"need (F, {self.model.nq}), (F, {nv}), (F, {nv}); got "
+                                 f"{q.shape}, {v.shape}, {a.shape}")
+        kin, loads, (tau, _) = self._rnea_batch(q, v, a, extra_joints, with_mass=False)
+        if not np.all(np.isfinite(tau)):
+            raise SolverError("non-finite generalised forces")
+        return DynamicsBatch(q=q, v=v, a=a.copy(), tau=tau, loads=loads, kinematics=kin)
+
+    def _rnea_batch(self, q, v, a, extra_joints, with_mass: bool):
+        """Per instant: joint kinematics, RNEA without fext and (``with_mass``) the CRBA upper
+        triangle; then the batched aerodynamic loads and their generalised forces."""
+        joints = tuple(self.aero.kinematic_joints) if self.aero is not None else ()
+        joints = tuple(dict.fromkeys(joints + tuple(int(j) for j in extra_joints)))
+        kin = joint_kinematics(self.model, self.data, joints, q)
+        n, nv = q.shape[0], self.model.nv
+        tau = np.empty((n, nv))
+        mass = np.empty((n, nv, nv)) if with_mass else None
+        model, data, rnea, crba = self.model, self.data, pin.rnea, pin.crba
+        for f in range(n):
+            tau[f] = rnea(model, data, q[f], v[f], a[f])
+            if with_mass:
+                mass[f] = crba(model, data, q[f])
+        loads = None
+        if self.aero is not None:
+            loads = self.aero.loads_batch(kin, v, self.wind)
+            tau -= external_generalized_forces(kin, loads.fext_joint_ids, loads.fext_N)
+        return kin, loads, (tau, mass)
+
     def integrands(self, dyn: InstantDynamics) -> np.ndarray:
         """Rates of the quadratures (:attr:`quadrature_names`) for one instant."""
         wing = self.idx_wing
@@ -266,6 +370,35 @@ def _solve_small(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
         det = m00 * m11 - m01 * m10
         return np.array([m11 * rhs[0] - m01 * rhs[1], m00 * rhs[1] - m10 * rhs[0]]) / det
     return np.linalg.solve(matrix, rhs)
+
+
+def external_generalized_forces(kin: JointKinematics, joint_ids, fext_N: np.ndarray) -> np.ndarray:
+    """Σ_j J_jᵀ f_j (F × n_v) [N, N m] of spatial forces ``fext_N`` (F × k × 6: force [N],
+    moment [N m] about the joint origin, joint frame, as Pinocchio's ``fext``) on the joints
+    ``joint_ids`` (k,), which ``kin`` must hold.
+
+    In the world frame the wrench is w_0 = (R f, R n + p × R f) about the world origin, and
+    the world Jacobian of joint j is ``data.J`` on the DOFs supporting j, so
+    Σ_j J_jᵀ f_j = Σ_j mask_j ∘ (J_worldᵀ w_0,j)."""
+    slots = kin.slots(joint_ids)
+    rot, origin = kin.rotation[:, slots], kin.origin_world[:, slots]
+    force = (rot @ fext_N[..., :3, None])[..., 0]
+    moment = (rot @ fext_N[..., 3:, None])[..., 0] + cross_last(origin, force)
+    wrench_world = np.concatenate((force, moment), axis=-1)  # (F, k, 6)
+    return ((wrench_world @ kin.jacobian_world) * kin.mask[slots][None]).sum(axis=1)
+
+
+def _solve_small_batch(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """:func:`_solve_small` for F systems at once: ``matrix`` (F × n × n), ``rhs`` (F × n)."""
+    n = rhs.shape[1]
+    if n == 1:
+        return rhs / matrix[:, 0]
+    if n == 2:
+        m00, m01, m10, m11 = matrix[:, 0, 0], matrix[:, 0, 1], matrix[:, 1, 0], matrix[:, 1, 1]
+        det = m00 * m11 - m01 * m10
+        r0, r1 = rhs[:, 0], rhs[:, 1]
+        return np.stack((m11 * r0 - m01 * r1, m00 * r1 - m10 * r0), axis=1) / det[:, None]
+    return np.linalg.solve(matrix, rhs[:, :, None])[..., 0]
 
 
 @dataclass

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ibis_pin.exceptions import ParameterError
+from ibis_pin.flight import FlightResult, HybridDynamics
 from ibis_pin.model import Bird
 from ibis_pin.muscle.activation import activation_ratio
 from ibis_pin.muscle.curves import (
@@ -33,7 +34,7 @@ from ibis_pin.muscle.curves import (
 )
 from ibis_pin.muscle.mtu import clip_optimal_pennation
 from ibis_pin.params import MuscleModelParams
-from ibis_pin.paths import attachment_geometry_batch
+from ibis_pin.paths import attachment_geometry_batch, attachment_geometry_from_kinematics
 from ibis_pin.static_optimization import QPWeights, StaticOptimizationResult, solve_sequence
 
 
@@ -264,8 +265,6 @@ def static_optimization(
     :param periodic: the samples cover whole wingbeats of a periodic motion, both endpoints
         included (for the excitations' time derivative); default: detected from t and q.
     """
-    p = bird.params
-    mm = p.muscle_model
     t = np.asarray(t, dtype=float)
     tau = np.atleast_2d(np.asarray(tau, dtype=float))
     if tau.shape != (t.size, bird.nv):
@@ -274,8 +273,25 @@ def static_optimization(
         raise ParameterError("tau", "contains NaN or infinite values")
     if not period_s > 0 or not math.isfinite(period_s):
         raise ParameterError("period_s", f"must be > 0, got {period_s}")
+    return _resolve_paths(bird, t, q, v, tau, path_history(bird, q, v), period_s, solver, periodic)
+
+
+def _resolve_paths(
+    bird: Bird,
+    t: np.ndarray,
+    q: np.ndarray,
+    v: np.ndarray,
+    tau: np.ndarray,
+    paths: PathHistory,
+    period_s: float,
+    solver: str,
+    periodic: bool | None,
+) -> InverseResult:
+    """The tail shared by :func:`static_optimization` and :func:`inverse_pipeline`: fibre
+    state, both wing QPs, excitations and energetics, from the muscle paths."""
+    p = bird.params
+    mm = p.muscle_model
     ms = bird.muscles
-    paths = path_history(bird, q, v)
     fibres = rigid_tendon_fibre_state(
         paths.lengths, paths.velocities, ms.f_iso, ms.l_opt, ms.l_slack_norm, ms.alpha0, mm
     )
@@ -327,6 +343,53 @@ def static_optimization(
         muscle_names=list(ms.names),
         period_s=period_s,
     )
+
+
+def inverse_pipeline(
+    bird: Bird,
+    motion: FlightResult | HybridDynamics,
+    t: np.ndarray | None = None,
+    q_free: np.ndarray | None = None,
+    v_free: np.ndarray | None = None,
+    *,
+    solver: str = "active-set-batch",
+    periodic: bool | None = None,
+) -> InverseResult:
+    """Inverse dynamics and static optimisation of a flight, batched over all samples.
+
+    Same result as recomputing each sample's torques with
+    :meth:`~ibis_pin.flight.HybridDynamics.instant` and calling :func:`static_optimization`,
+    to round-off, but per sample only the unavoidable Pinocchio calls run in Python (one
+    ``computeJointJacobians`` shared by the aerodynamics, the muscle paths and the external
+    generalised forces; ``rnea``; ``crba`` for the hybrid solve); the rest is numpy over
+    all samples, and the QPs are solved on all frames at once (``"active-set-batch"``).
+
+    :param motion: a :class:`~ibis_pin.flight.FlightResult` (all its samples; τ =
+        RNEA(q, q̇, q̈) − Σ Jᵀ f from its q, q̇, q̈, whose free accelerations already solve
+        the hybrid dynamics: no mass matrix needed), or a
+        :class:`~ibis_pin.flight.HybridDynamics` with sample times ``t`` [s] and free
+        states ``q_free``, ``v_free`` (k × n_free) [m, rad, m/s, rad/s] (the hybrid solve).
+    :param solver: QP backend (see :func:`~ibis_pin.static_optimization.solve_sequence`).
+    :param periodic: as :func:`static_optimization`.
+    """
+    joints = bird.muscles.attachments.joint_list
+    if isinstance(motion, FlightResult):
+        if t is not None or q_free is not None or v_free is not None:
+            raise ParameterError("t", "a FlightResult brings its own samples: give no t, q_free, v_free")
+        dynamics = HybridDynamics(bird, motion.gait, motion.setup)
+        batch = dynamics.inverse_batch(motion.q, motion.v, motion.a, extra_joints=joints)
+        t = np.asarray(motion.t, dtype=float)
+    elif isinstance(motion, HybridDynamics):
+        if t is None or q_free is None or v_free is None:
+            raise ParameterError("t", "a HybridDynamics needs the sample times t and free states q_free, v_free")
+        dynamics = motion
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        batch = dynamics.instant_batch(t, q_free, v_free, extra_joints=joints)
+    else:
+        raise ParameterError("motion", f"must be a FlightResult or HybridDynamics, got {type(motion).__name__}")
+    g = attachment_geometry_from_kinematics(bird.muscles.attachments, batch.kinematics, batch.v)
+    paths = PathHistory(g.lengths, g.velocities, g.moment_arms)
+    return _resolve_paths(bird, t, batch.q, batch.v, batch.tau, paths, dynamics.period_s, solver, periodic)
 
 
 def muscle_summary(inv: InverseResult, params, speed_m_s: float, mass_kg: float) -> dict:

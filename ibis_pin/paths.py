@@ -22,6 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from ibis_pin.exceptions import ParameterError
+from ibis_pin.joint_kinematics import JointKinematics, cross_last
 
 if TYPE_CHECKING:  # pragma: no cover
     from ibis_pin.model import Bird
@@ -77,6 +78,17 @@ class AttachmentTable:
     def both_local(self) -> np.ndarray:
         """Origin then insertion points in their joints' frames (2m × 3) [m]."""
         return np.concatenate([self.origin_local, self.insertion_local])
+
+    @functools.cached_property
+    def block_columns(self) -> tuple[np.ndarray, np.ndarray]:
+        """Flat indices (6m,) into an (m × k × 6) array of each muscle's 6 entries in its
+        origin's joint block, and in its insertion's."""
+        m, k, c = self.origin_slot.size, len(self.joints), np.arange(6)
+        rows = np.arange(m) * k
+        return (
+            ((rows + self.origin_slot)[:, None] * 6 + c).ravel(),
+            ((rows + self.insertion_slot)[:, None] * 6 + c).ravel(),
+        )
 
     @classmethod
     def from_frames(cls, model: pin.Model, origin_frames: list[int], insertion_frames: list[int]) -> AttachmentTable:
@@ -136,22 +148,51 @@ def attachment_geometry_batch(
             rot[f, s] = placement.rotation
             pos[f, s] = placement.translation
             jac[f, s] = pin.getJointJacobian(model, data, j, pin.LOCAL_WORLD_ALIGNED)
+    return _geometry_from_joints(table, rot, pos, jac, v)
 
-    o, i = table.origin_slot, table.insertion_slot
-    r_o = np.einsum("kmij,mj->kmi", rot[:, o], table.origin_local)  # origin − its joint origin
-    r_i = np.einsum("kmij,mj->kmi", rot[:, i], table.insertion_local)
-    p_o = pos[:, o] + r_o
-    p_i = pos[:, i] + r_i
+
+def attachment_geometry_from_kinematics(
+    table: AttachmentTable, kin: JointKinematics, v: np.ndarray | None = None
+) -> MuscleGeometry:
+    """:func:`attachment_geometry_batch` from joint kinematics already gathered (``kin`` must
+    hold ``table.joints``; e.g. shared with the aerodynamics and dynamics of the same
+    motion): no Pinocchio call. ``v`` (F × n_v) [m/s, rad/s] or None."""
+    if v is not None:
+        v = np.atleast_2d(np.asarray(v, dtype=float))
+        if v.shape != (kin.n_frames, kin.mask.shape[1]) or not np.all(np.isfinite(v)):
+            raise ParameterError("v", f"must be finite with shape {(kin.n_frames, kin.mask.shape[1])}, got {v.shape}")
+    slots = kin.slots(table.joints)
+    pos = kin.origin_world[:, slots]
+    return _geometry_from_joints(table, kin.rotation[:, slots], pos, kin.jacobian_at(slots, pos), v)
+
+
+def _geometry_from_joints(
+    table: AttachmentTable, rot: np.ndarray, pos: np.ndarray, jac: np.ndarray, v: np.ndarray | None
+) -> MuscleGeometry:
+    """Batched straight-line geometry from the attachment joints' rotations (k × j × 3 × 3),
+    origins (k × j × 3) and ``LOCAL_WORLD_ALIGNED`` Jacobians (k × j × 6 × n_v)."""
+    m = table.origin_slot.size
+    r = (rot[:, table.both_slots] @ table.both_local[:, :, None])[..., 0]  # attachment − its joint origin
+    p = pos[:, table.both_slots] + r
+    p_o, p_i = p[:, :m], p[:, m:]
     d = p_o - p_i
-    lengths = np.linalg.norm(d, axis=-1)
+    lengths = np.sqrt((d * d).sum(axis=-1))
     if np.any(lengths <= 0.0):
         bad = int(np.argmin(lengths.min(axis=0)))
         raise ParameterError("q", f"muscle {bad} has zero length: origin and insertion coincide")
     u = d / lengths[..., None]
-    w_o = np.concatenate([u, np.cross(r_o, u)], axis=-1)  # (k, m, 6)
-    w_i = np.concatenate([u, np.cross(r_i, u)], axis=-1)
-    dl_dq = np.einsum("kmc,kmcn->kmn", w_o, jac[:, o]) - np.einsum("kmc,kmcn->kmn", w_i, jac[:, i])  # SPEC §5
-    velocities = np.einsum("kmn,kn->km", dl_dq, v) if v is not None else np.zeros_like(lengths)
+    u2 = np.concatenate((u, u), axis=1)
+    w2 = np.concatenate((u2, cross_last(r, u2)), axis=-1)  # [u; r × u] of origins, insertions
+    # ∂l/∂q = [u; r_o × u]ᵀ J_o − [u; r_i × u]ᵀ J_i (SPEC §5), as one product per frame with
+    # the Jacobians of all attachment joints stacked: row m holds +w_o in its origin's block
+    # and −w_i in its insertion's
+    k, nj = u.shape[0], jac.shape[1]
+    origin_cols, insertion_cols = table.block_columns
+    w = np.zeros((k, m * nj * 6))
+    w[:, origin_cols] = w2[:, :m].reshape(k, -1)
+    w[:, insertion_cols] -= w2[:, m:].reshape(k, -1)
+    dl_dq = w.reshape(k, m, nj * 6) @ jac.reshape(k, nj * 6, -1)
+    velocities = (dl_dq @ v[:, :, None])[..., 0] if v is not None else np.zeros_like(lengths)
     return MuscleGeometry(
         lengths=lengths,
         velocities=velocities,

@@ -21,6 +21,9 @@ per joint, expressed in that joint's frame, as ``pin.rnea``/``pin.aba`` expect.
 
 Everything is vectorised over strips: one ``forwardKinematics`` + ``updateFramePlacements``
 per evaluation and a fixed number (7) of frame look-ups, never a loop over strips.
+:meth:`BladeElementModel.evaluate_batch` does the same for many instants at once: per
+instant only the Pinocchio kinematics pass (:mod:`ibis_pin.joint_kinematics`), then numpy
+over (instants × strips), returning :class:`AeroLoadsBatch`.
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ import pinocchio as pin
 
 from ibis_pin.aero.polar import Polar
 from ibis_pin.exceptions import ParameterError
+from ibis_pin.joint_kinematics import JointKinematics, joint_kinematics
 from ibis_pin.morphology import body_flat_plate_area, segment_chords, segment_lengths
 
 #: Wing segments in strip order, proximal to distal.
@@ -147,6 +151,50 @@ class AeroLoads:
     fext: pin.StdVec_Force
 
 
+@dataclass(frozen=True)
+class AeroLoadsBatch:
+    """Aerodynamic loads at F instants: the fields of :class:`AeroLoads` with a leading
+    instant axis (strip arrays F × n (× 3), totals F × 3, ``power_W`` (F,)).
+
+    Instead of a ``pin.StdVec_Force`` per instant: ``fext_joint_ids`` the Pinocchio joints
+    that carry a load and ``fext_N`` (F × len(fext_joint_ids) × 6) their spatial forces
+    (force [N], moment [N m] about the joint origin) in the joint's frame, the entries of
+    ``AeroLoads.fext``; :meth:`fext` rebuilds that vector for one instant.
+    """
+
+    points_m: np.ndarray
+    air_velocity_m_s: np.ndarray
+    airspeed_m_s: np.ndarray
+    alpha_rad: np.ndarray
+    cl: np.ndarray
+    cd: np.ndarray
+    lift_N: np.ndarray
+    drag_N: np.ndarray
+    force_N: np.ndarray
+    wing_force_N: np.ndarray
+    wing_force_right_N: np.ndarray
+    wing_force_left_N: np.ndarray
+    body_drag_N: np.ndarray
+    moment_N_m: np.ndarray
+    power_W: np.ndarray
+    fext_joint_ids: tuple[int, ...]
+    fext_N: np.ndarray
+    n_joints: int
+
+    @property
+    def n_frames(self) -> int:
+        """Number of instants F."""
+        return int(self.power_W.size)
+
+    def fext(self, k: int) -> pin.StdVec_Force:
+        """Pinocchio ``fext`` of instant ``k`` (one spatial force per joint, in its frame)."""
+        fext = pin.StdVec_Force()
+        fext.extend([pin.Force.Zero() for _ in range(self.n_joints)])
+        for j, w in zip(self.fext_joint_ids, self.fext_N[k], strict=True):
+            fext[j] = pin.Force(w)
+        return fext
+
+
 class BladeElementModel:
     """Blade-element aerodynamics of a :class:`~ibis_pin.model.Bird` (SPEC §6).
 
@@ -191,6 +239,7 @@ class BladeElementModel:
         self._fext_template = pin.StdVec_Force()
         self._fext_template.extend(self._zero_forces)
         self._precompute_strip_maps()
+        self._precompute_batch_maps()
 
     def _precompute_strip_maps(self) -> None:
         """Constant linear maps of the hot path (one matmul instead of per-strip gathers).
@@ -307,6 +356,136 @@ class BladeElementModel:
             moment_N_m=moment,
             power_W=power,
             fext=fext,
+        )
+
+    def _precompute_batch_maps(self) -> None:
+        """Constant data of :meth:`evaluate_batch`: the 7 frames (6 segments, then the body)
+        on their parent joints (``_frame_rot_in_joint`` (7, 3, 3), ``_frame_pos_in_joint``
+        (7, 3) [m]), the distinct joints ``kinematic_joints`` and ``_frame_to_load_joint``
+        (n_load_joints × 7, ``None`` when every frame has its own joint), summing frame
+        wrenches on a shared joint."""
+        placements = self._frame_in_joint + [self._body_in_joint]
+        self._frame_rot_in_joint = np.array([pl.rotation for pl in placements])
+        self._frame_pos_in_joint = np.array([pl.translation for pl in placements])
+        frame_joints = self._joint_ids + [self.body_joint_id]
+        self.kinematic_joints = tuple(dict.fromkeys(frame_joints))
+        self._frames_on_joint_origins = all(pl.isIdentity() for pl in placements)
+        self._frame_to_load_joint = (
+            None
+            if len(self.kinematic_joints) == len(frame_joints)
+            else np.array([[1.0 if j == u else 0.0 for j in frame_joints] for u in self.kinematic_joints])
+        )
+
+    def evaluate_batch(
+        self, qs: np.ndarray, vs: np.ndarray, wind_m_s: np.ndarray | None = None
+    ) -> AeroLoadsBatch:
+        """:meth:`evaluate` at F instants at once: configurations ``qs`` (F × n_q), rates
+        ``vs`` (F × n_v) (Pinocchio order, SI), uniform wind ``wind_m_s`` (earth frame [m/s],
+        default still air). One Pinocchio kinematics pass per instant, numpy for the rest."""
+        qs, vs = np.atleast_2d(qs), np.atleast_2d(vs)
+        if qs.shape[0] != vs.shape[0] or vs.shape[1:] != (self.model.nv,):
+            raise ParameterError("vs", f"must have shape ({qs.shape[0]}, {self.model.nv}), got {vs.shape}")
+        kin = joint_kinematics(self.model, self.data, self.kinematic_joints, qs)
+        return self.loads_batch(kin, vs, wind_m_s)
+
+    def loads_batch(
+        self, kin: JointKinematics, vs: np.ndarray, wind_m_s: np.ndarray | None = None
+    ) -> AeroLoadsBatch:
+        """Loads from gathered joint kinematics ``kin`` (which must hold
+        :attr:`kinematic_joints`) and rates ``vs`` (F × n_v): the equations of
+        :meth:`evaluate`, vectorised over (instants × strips)."""
+        vs = np.asarray(vs, dtype=float)
+        slots = kin.slots(self._joint_ids + [self.body_joint_id])
+        rot_joint = kin.rotation[:, slots]  # (F, 7, 3, 3) joint → earth
+        origin = kin.origin_world[:, slots]
+        if self._frames_on_joint_origins:
+            rot = rot_joint
+        else:
+            rot = rot_joint @ self._frame_rot_in_joint  # frame → earth
+            origin = origin + (rot_joint @ self._frame_pos_in_joint[:, :, None])[..., 0]
+        vel_world = kin.spatial_velocity_world(vs)[:, slots]  # (v_0, ω) per frame's joint
+        omega = vel_world[..., 3:]
+        v_origin = vel_world[..., :3] + cross_rows(omega, origin)  # v_p = v_0 + ω × p
+        rot_t = rot.swapaxes(-1, -2)
+        vel_local = np.concatenate(((rot_t @ v_origin[..., None])[..., 0], (rot_t @ omega[..., None])[..., 0]), axis=-1)
+
+        n_seg, n, f = len(self._frame_ids), self._y.size, vs.shape[0]
+        seg_rot, seg_origin = rot[:, :n_seg], origin[:, :n_seg]
+        v_strip = vel_local[:, :n_seg].reshape(f, -1) @ self._vel_map.T  # (F, 2n)
+        if wind_m_s is None:
+            wind = np.zeros(3)
+            u = 0.0 - v_strip
+        else:
+            wind = np.asarray(wind_m_s, dtype=float)
+            wind_local = (wind @ seg_rot).reshape(f, -1)  # Rᵀ w per segment
+            u = wind_local @ self._wind_map.T - v_strip
+        u = u.reshape(f, 2, n)
+        v_strip = v_strip.reshape(f, 2, n)
+        ux, uz = u[:, 0], u[:, 1]
+        speed = np.hypot(ux, uz)
+        alpha = np.arctan2(-uz, -ux)
+        reynolds = speed * self.layout.chord_m / self.kinematic_viscosity_m2_s
+        cl, cd = self.polar.coefficients_unchecked(alpha, reynolds)
+        q_s = self._half_rho * speed * self._area
+        lift_xz = (q_s * cl)[:, None, :] * np.stack((-uz, ux), axis=1)  # (F, 2, n)
+        drag_xz = (q_s * cd)[:, None, :] * u
+        f_xz = lift_xz + drag_xz
+        power = (f_xz * v_strip).sum(axis=(1, 2))
+
+        strip_rot = seg_rot[:, self._seg]  # (F, n, 3, 3)
+        chord, normal = strip_rot[..., 0], strip_rot[..., 2]  # ĉ, n̂ in the earth frame
+
+        def to_earth(xz: np.ndarray) -> np.ndarray:  # chord-plane (F, 2, n) → earth (F, n, 3)
+            return chord * xz[:, 0, :, None] + normal * xz[:, 1, :, None]
+
+        lift, drag = to_earth(lift_xz), to_earth(drag_xz)
+        u_perp = to_earth(u * (speed > 0.0)[:, None, :])
+        force = lift + drag
+        points = seg_origin[:, self._seg] + strip_rot[..., 1] * self._y[:, None]
+
+        p_body, v_body, rot_body = origin[:, n_seg], v_origin[:, n_seg], rot[:, n_seg]
+        if self.include_body_drag:
+            v_rel = v_body - wind
+            d_body = -self._body_drag_factor * np.sqrt((v_rel * v_rel).sum(axis=1))[:, None] * v_rel
+            power = power + (d_body * v_body).sum(axis=1)
+        else:
+            d_body = np.zeros((f, 3))
+
+        wing_force_right = force[:, self._right_slice].sum(axis=1)
+        wing_force_left = force[:, self._left_slice].sum(axis=1)
+        moment = cross_rows(points - p_body[:, None, :], force).sum(axis=1)
+
+        # spatial forces per frame (frame axes, about its origin), then on the joints
+        wrench = np.empty((f, n_seg + 1, 6))
+        wrench[:, :n_seg] = (f_xz.reshape(f, -1) @ self._wrench_map.T).reshape(f, n_seg, 6)
+        wrench[:, n_seg, :3] = (d_body[:, None, :] @ rot_body)[:, 0]  # Rᵀ d in the body frame
+        wrench[:, n_seg, 3:] = 0.0
+        if not self._frames_on_joint_origins:
+            f_joint = (self._frame_rot_in_joint @ wrench[..., :3, None])[..., 0]
+            m_joint = (self._frame_rot_in_joint @ wrench[..., 3:, None])[..., 0] + cross_rows(
+                self._frame_pos_in_joint, f_joint
+            )
+            wrench = np.concatenate((f_joint, m_joint), axis=-1)
+        fext = wrench if self._frame_to_load_joint is None else self._frame_to_load_joint @ wrench
+        return AeroLoadsBatch(
+            points_m=points,
+            air_velocity_m_s=u_perp,
+            airspeed_m_s=speed,
+            alpha_rad=alpha,
+            cl=cl,
+            cd=cd,
+            lift_N=lift,
+            drag_N=drag,
+            force_N=force,
+            wing_force_N=wing_force_right + wing_force_left,
+            wing_force_right_N=wing_force_right,
+            wing_force_left_N=wing_force_left,
+            body_drag_N=d_body,
+            moment_N_m=moment,
+            power_W=power,
+            fext_joint_ids=self.kinematic_joints,
+            fext_N=fext,
+            n_joints=self.model.njoints,
         )
 
     def _fext_from_strips(self, f_xz: np.ndarray, d_body_local: np.ndarray):

@@ -1,0 +1,118 @@
+"""Placements and Jacobians of a few joints at many configurations, gathered once.
+
+The batched physics (muscle paths, blade-element aerodynamics, the generalised forces of
+external wrenches) needs, per configuration q_k, the placement (R, p) of a handful of joints
+and their Jacobians. One ``pin.computeJointJacobians`` per configuration fills
+``data.oMi`` and the world-frame Jacobian of all joints ``data.J`` (6 × n_v, one column per
+DOF). The Jacobian of joint j in the world frame is ``data.J`` restricted to the DOFs that
+support j (its own and its ancestors'); at a point p (world axes, ``LOCAL_WORLD_ALIGNED``)
+
+.. math:: J_p = \\begin{bmatrix} J_v - p \\times J_\\omega \\\\ J_\\omega \\end{bmatrix},
+
+since the world-frame linear part is the velocity of the body point at the world origin.
+So per configuration only one Pinocchio call and a few copies run in Python; everything
+else is numpy over all configurations.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ibis_pin.exceptions import ParameterError
+
+
+def cross_last(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product over the last axis of broadcastable arrays (…, 3) (``np.cross`` without
+    its per-call overhead)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0), axis=-1)
+
+
+def support_mask(model: pin.Model, joints: list[int]) -> np.ndarray:
+    """(k × n_v) 0/1 mask of the DOFs that move each joint (its own and its ancestors')."""
+    mask = np.zeros((len(joints), model.nv))
+    for s, j in enumerate(joints):
+        for a in model.supports[j]:
+            if a > 0:
+                mask[s, model.idx_vs[a] : model.idx_vs[a] + model.nvs[a]] = 1.0
+    return mask
+
+
+@dataclass(frozen=True)
+class JointKinematics:
+    """Placements and Jacobians of joints ``joints`` at F configurations.
+
+    ``rotation`` R_joint_to_world (F × k × 3 × 3); ``origin_world`` joint origins [m]
+    (F × k × 3); ``jacobian_world`` Pinocchio's world-frame Jacobian of all joints
+    (F × 6 × n_v); ``mask`` (k × n_v) DOFs supporting each joint.
+    """
+
+    joints: tuple[int, ...]
+    rotation: np.ndarray
+    origin_world: np.ndarray
+    jacobian_world: np.ndarray
+    mask: np.ndarray
+
+    @property
+    def n_frames(self) -> int:
+        """Number of configurations F."""
+        return int(self.rotation.shape[0])
+
+    def slots(self, joints) -> np.ndarray:
+        """Indices into :attr:`joints` of the Pinocchio joint ids ``joints``."""
+        where = {j: s for s, j in enumerate(self.joints)}
+        missing = [int(j) for j in joints if int(j) not in where]
+        if missing:
+            raise ParameterError("joints", f"joint {missing[0]} was not gathered (have {list(self.joints)})")
+        return np.array([where[int(j)] for j in joints], dtype=int)
+
+    def jacobian_at(self, slots: np.ndarray, points_world: np.ndarray) -> np.ndarray:
+        """``LOCAL_WORLD_ALIGNED`` Jacobians (F × s × 6 × n_v) of points ``points_world``
+        (F × s × 3) [m] fixed to the joints ``slots`` (s,): [J_v − p × J_ω; J_ω] (module doc)."""
+        jac = self.jacobian_world[:, None, :, :] * self.mask[slots][None, :, None, :]
+        ang_x, ang_y, ang_z = jac[:, :, 3], jac[:, :, 4], jac[:, :, 5]
+        p_x, p_y, p_z = (points_world[..., c, None] for c in range(3))
+        jac[:, :, 0] -= p_y * ang_z - p_z * ang_y  # J_v − p × J_ω, column by column
+        jac[:, :, 1] -= p_z * ang_x - p_x * ang_z
+        jac[:, :, 2] -= p_x * ang_y - p_y * ang_x
+        return jac
+
+    def joint_jacobians(self) -> np.ndarray:
+        """``LOCAL_WORLD_ALIGNED`` Jacobians of all gathered joints at their origins
+        (F × k × 6 × n_v), as ``pin.getJointJacobian``."""
+        return self.jacobian_at(np.arange(len(self.joints)), self.origin_world)
+
+    def spatial_velocity_world(self, v: np.ndarray) -> np.ndarray:
+        """World-frame spatial velocities (v_0, ω) of the joints (F × k × 6) for rates ``v``
+        (F × n_v): v_0 the velocity of the body point at the world origin [m/s], ω [rad/s]."""
+        # restrict to each joint's support: (J ∘ mask_j) v = J (mask_j ∘ v)
+        return (v[:, None, :] * self.mask[None]) @ self.jacobian_world.swapaxes(1, 2)
+
+
+def joint_kinematics(model: pin.Model, data: pin.Data, joints, q: np.ndarray) -> JointKinematics:
+    """Gather the placements of ``joints`` (Pinocchio ids) and the world Jacobian at every
+    configuration of ``q`` (F × n_q): one ``computeJointJacobians`` per configuration."""
+    q = np.atleast_2d(np.asarray(q, dtype=float))
+    if q.shape[1:] != (model.nq,):
+        raise ParameterError("q", f"must have shape (F, {model.nq}), got {q.shape}")
+    joint_list = [int(j) for j in joints]
+    n, k = q.shape[0], len(joint_list)
+    homogeneous = np.empty((n, k, 4, 4))
+    jac = np.empty((n, 6, model.nv))
+    compute, oMi = pin.computeJointJacobians, data.oMi
+    for f in range(n):
+        compute(model, data, q[f])  # also runs the forward kinematics
+        if k:
+            homogeneous[f] = [oMi[j].homogeneous for j in joint_list]
+        jac[f] = data.J
+    return JointKinematics(
+        joints=tuple(joint_list),
+        rotation=homogeneous[:, :, :3, :3],
+        origin_world=homogeneous[:, :, :3, 3],
+        jacobian_world=jac,
+        mask=support_mask(model, joint_list),
+    )
