@@ -1,11 +1,16 @@
 """Real-time factor of the forward simulation (CMC and open-loop playback) and where the
 time goes. Prints figures; asserts nothing.
 
-Usage: ``python benchmarks/bench_forward.py [--duration 1.0] [--profile-top 15]``
+Usage: ``python benchmarks/bench_forward.py [--duration 1.0] [--profile-top 15] [--step-check]``
 
 Real-time factor = simulated seconds per wall-clock second (targets of issue 7 on the
 2-core machine: ≥ 1 for CMC, ≥ 10 for open-loop playback). The open-loop wing diverges
 without feedback after ~0.4 s; its factor is measured over what it simulated.
+
+``--step-check`` also integrates the open-loop playback at several fixed steps (control period
+= step, or held at 1 ms) against h = 0.25 ms and prints the largest wing-angle difference
+[deg] over the first 20, 50, 100 and 200 ms: whether a larger step than the default 1 ms is
+safe for playback.
 """
 
 from __future__ import annotations
@@ -14,13 +19,14 @@ import argparse
 import cProfile
 import functools
 import io
+import pathlib
 import pstats
 import time
 import timeit
 
 import numpy as np
 
-from ibis_pin.control import excitation_for_activation
+from ibis_pin.control import ExcitationInverter, OpenLoopPlayback, excitation_for_activation
 from ibis_pin.forward import ForwardDynamics, ForwardSetup, simulate
 from ibis_pin.model import load_bird
 from ibis_pin.paths import attachment_geometry
@@ -32,12 +38,45 @@ def _per_call_us(fn, number: int) -> float:
     return min(timeit.repeat(fn, number=number, repeat=3)) / number * 1e6
 
 
+def _load() -> str:
+    """The load average (1, 5, 15 min) of the machine, for the record."""
+    path = pathlib.Path("/proc/loadavg")
+    return " ".join(path.read_text().split()[:3]) if path.exists() else "n/a"
+
+
+def step_check(bird, tr, q0, v0, inverse) -> None:
+    """Open-loop playback at several fixed steps against h = 0.25 ms (see module docstring)."""
+    runs = {}
+    for step, period in ((0.25e-3, 1e-3), (0.5e-3, 1e-3), (1e-3, 1e-3), (1e-3, 2e-3), (2e-3, 2e-3)):
+        dyn = ForwardDynamics(bird, ForwardSetup(free_dofs=tr.setup.free_dofs, step_s=step))
+        ctrl = OpenLoopPlayback.from_inverse(inverse, period_s=period)
+        y0 = dyn.initial_state(q0, v0, inverse.activations[0])
+        runs[step, period] = simulate(dyn, ctrl, y0, 0.45, on_divergence="stop")
+    ref = runs[0.25e-3, 1e-3]
+    print("\nopen-loop step check: max |q_wing - q_wing(h = 0.25 ms)| [deg] up to t")
+    for (step, period), res in runs.items():
+        cells = []
+        for t_cut in (0.02, 0.05, 0.1, 0.2):
+            if res.t[-1] < t_cut:
+                cells.append(f"{t_cut * 1e3:.0f} ms: diverged")
+                continue
+            keep = res.t <= t_cut + 1e-12
+            rows = np.searchsorted(ref.t, res.t[keep] - 1e-12)
+            err = np.degrees(np.abs(res.wing_angles()[keep] - ref.wing_angles()[rows]).max())
+            cells.append(f"{t_cut * 1e3:.0f} ms: {err:6.2f}")
+        stopped = res.extra.get("stopped")
+        end = f"stops at {stopped['time_s']:.3f} s" if stopped else "no divergence"
+        print(f"  h = {step * 1e3:.2f} ms, control {period * 1e3:.0f} ms: " + ", ".join(cells) + f"; {end}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=1.0, help="simulated seconds per run")
     parser.add_argument("--profile-top", type=int, default=15, help="functions shown in the profile")
+    parser.add_argument("--step-check", action="store_true", help="open-loop accuracy against the step size")
     args = parser.parse_args()
 
+    print(f"load average at start: {_load()}")
     bird = load_bird()
     t0 = time.perf_counter()
     tr = trim(bird, 15.0)
@@ -57,6 +96,9 @@ def main() -> None:
         "semi-implicit step after the evaluation": lambda: dyn.step_semi_implicit(ev, y, 1e-3, s, r),
         "excitation inversion (20 muscles)": lambda: excitation_for_activation(
             ev.activation, ev.activation + 0.01, 1e-3, dyn.mm
+        ),
+        "  with the grid set up once (ExcitationInverter)": functools.partial(
+            ExcitationInverter(1e-3, dyn.mm), ev.activation, ev.activation + 0.01
         ),
     }
     for label, fn in timings.items():
@@ -85,8 +127,12 @@ def main() -> None:
         print("\n".join(line for line in buf.getvalue().splitlines() if line.strip())[:6000])
         fresh, y0 = build_controller(bird, dyn, tr, controller, q0, v0)
         res = simulate(dyn, fresh, y0, args.duration, on_divergence="stop")
-        print(f"{controller} without profiler: real-time factor {res.real_time_factor:.3f} "
-              f"({res.wall_time_s / max(res.n_evaluations, 1) * 1e6:.0f} us per step)")
+        print(
+            f"{controller} without profiler: real-time factor {res.real_time_factor:.3f} "
+            f"({res.wall_time_s / max(res.n_evaluations, 1) * 1e6:.0f} us per step; load {_load()})"
+        )
+        if args.step_check and controller == "open-loop":
+            step_check(bird, tr, q0, v0, fresh.inverse)
 
 
 if __name__ == "__main__":

@@ -142,7 +142,7 @@ class ActiveSetWingQP:
                 continue
             a_fix = at_hi * hi + at_lo * lo  # bounds on fixed variables, 0 on free ones
             free = ~fixed
-            M = H * np.outer(free, free)  # masked KKT system (module docstring)
+            M = H * (free[:, None] & free)  # masked KKT system (module docstring)
             M.flat[:: m + 1] += fixed
             rhs = np.where(fixed, a_fix, -(g + H @ a_fix))
             a = _solve_spd(M, rhs)
@@ -170,7 +170,7 @@ class ActiveSetWingQP:
         """Keep the optimal active set for the next frame; clip round-off, exact reserves."""
         self._at_lower, self._at_upper = at_lo, at_hi
         self.last_pivots = pivots
-        np.clip(a, lo, hi, out=a)
+        np.minimum(np.maximum(a, lo, out=a), hi, out=a)  # clip
         return a, t - B @ a, "solved"
 
 

@@ -37,9 +37,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
-import pinocchio as pin
+from scipy.linalg import lapack
 
 from ibis_pin.box_qp import ActiveSetWingQP
 from ibis_pin.exceptions import ParameterError
@@ -99,6 +100,42 @@ class CMCSettings:
                 raise ParameterError(name, f"must be > 0, got {value!r}")
 
 
+class ExcitationInverter:
+    """:func:`excitation_for_activation` at a fixed interval ``dt`` [s], model and law, with
+    the step responses' constant parts on the stimulation grid computed once (the controller
+    calls it every control period)."""
+
+    def __init__(self, dt: float, mm, law: str = DEFAULT_ACTIVATION_LAW):
+        self.dt, self.mm, self.law = dt, mm, law
+        self.grid = np.linspace(0.0, 1.0, EXCITATION_GRID)
+        p, q = activation_rate_coefficients(self.grid[None, :], mm, law)  # (1, G)
+        self._a_eq = p / q  # activation_step_response, split into its constant parts
+        self._decay = np.exp(-q * np.asarray(dt, dtype=float) / mm.t_act_s)
+        self._nodes = np.arange(EXCITATION_GRID)[None, :]
+
+    def __call__(self, a_now: np.ndarray, a_target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(s, a_reached)`` as :func:`excitation_for_activation`."""
+        a_now = np.asarray(a_now, dtype=float)
+        a_target = np.asarray(a_target, dtype=float)
+        grid, a_eq = self.grid, self._a_eq
+        reach = a_eq + (a_now[:, None] - a_eq) * self._decay  # (m, G), a(dt; s) at every node
+        lowest = np.argmin(reach, axis=1)
+        rows = np.arange(a_now.size)
+        branch = np.where(self._nodes >= lowest[:, None], reach, -np.inf)
+        above = branch >= a_target[:, None]
+        has = above.any(axis=1)
+        hi = np.where(has, np.argmax(above, axis=1), grid.size - 1)
+        lo = np.maximum(hi - 1, lowest)
+        r_lo, r_hi = reach[rows, lo], reach[rows, hi]
+        rising = r_hi > r_lo
+        step = (a_target - r_lo) / np.where(rising, r_hi - r_lo, 1.0)
+        frac = np.where(rising, np.minimum(np.maximum(step, 0.0), 1.0), 1.0)  # clip to [0, 1]
+        s = grid[lo] + frac * (grid[hi] - grid[lo])
+        s = np.where(a_target <= reach[rows, lowest], grid[lowest], s)
+        s = np.where(has, s, 1.0)
+        return s, activation_step_response(self.dt, s, a_now, self.mm, self.law)
+
+
 def excitation_for_activation(
     a_now: np.ndarray, a_target: np.ndarray, dt: float, mm, law: str = DEFAULT_ACTIVATION_LAW
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -109,27 +146,11 @@ def excitation_for_activation(
     Eqs. 4.16/4.18/4.20 (a low stimulation also slows the deactivation), so s is taken on the
     increasing branch above the stimulation s* that deactivates fastest: a grid of
     :data:`EXCITATION_GRID` stimulations in [0, 1], then linear interpolation between the
-    bracketing nodes.
+    bracketing nodes. Repeated calls at one ``dt`` are cheaper through :class:`ExcitationInverter`.
 
     :returns: ``(s, a_reached)``: the stimulations and the activations they reach at dt.
     """
-    a_now = np.asarray(a_now, dtype=float)
-    a_target = np.asarray(a_target, dtype=float)
-    grid = np.linspace(0.0, 1.0, EXCITATION_GRID)
-    reach = activation_step_response(dt, grid[None, :], a_now[:, None], mm, law)  # (m, G)
-    lowest = np.argmin(reach, axis=1)
-    rows = np.arange(a_now.size)
-    branch = np.where(np.arange(grid.size)[None, :] >= lowest[:, None], reach, -np.inf)
-    above = branch >= a_target[:, None]
-    has = above.any(axis=1)
-    hi = np.where(has, np.argmax(above, axis=1), grid.size - 1)
-    lo = np.maximum(hi - 1, lowest)
-    r_lo, r_hi = reach[rows, lo], reach[rows, hi]
-    frac = np.where(r_hi > r_lo, np.clip((a_target - r_lo) / np.where(r_hi > r_lo, r_hi - r_lo, 1.0), 0.0, 1.0), 1.0)
-    s = grid[lo] + frac * (grid[hi] - grid[lo])
-    s = np.where(a_target <= reach[rows, lowest], grid[lowest], s)
-    s = np.where(has, s, 1.0)
-    return s, activation_step_response(dt, s, a_now, mm, law)
+    return ExcitationInverter(dt, mm, law)(a_now, a_target)
 
 
 def mean_activation(
@@ -188,40 +209,47 @@ class ComputedMuscleControl:
         self.qps = {side: ActiveSetWingQP(7, len(cols), weights, dynamics.mm.a_min) for side, _, cols in self.sides}
         self.idx_wing = dynamics.idx_wing
         self.idx_free = np.array([bird.v_index[d] for d in dynamics.free_dofs], dtype=int)
-        self.data = dynamics.model.createData()
         setup = dynamics.setup
         steps = round(self.period_s / setup.step_s)
         self._samples = steps if setup.method == "semi-implicit" else None
         self.last: dict[str, np.ndarray] = {}
         self.n_calls = 0
+        # constant index maps and the excitation inverter of the control period, built once
+        self._both_wings = np.tile(np.arange(7), 2)  # 7 gait joints → 14 wing joints (R, L)
+        self._blocks = tuple((self.qps[side], _as_slice(rows), _as_slice(cols)) for side, rows, cols in self.sides)
+        self._excite = ExcitationInverter(self.period_s, dynamics.mm, setup.activation_law)
 
     def _desired_accelerations(self, t: float, q_w: np.ndarray, v_w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Desired wing accelerations now and at t + T (Thelen 2003 Eq. 1) [rad/s²]."""
         T, st = self.period_s, self.settings
-        q_ref, qd_ref, qdd_ref = (np.hstack([x, x]) for x in self.reference.evaluate(t))
-        acc_now = qdd_ref + st.kv * (qd_ref - v_w) + st.kp * (q_ref - q_w)
-        q_ref, qd_ref, qdd_ref = (np.hstack([x, x]) for x in self.reference.evaluate(t + T))
+        q_ref, qd_ref, qdd_ref = (x[:, self._both_wings] for x in self.reference.evaluate(np.array([t, t + T])))
+        acc_now = qdd_ref[0] + st.kv * (qd_ref[0] - v_w) + st.kp * (q_ref[0] - q_w)
         v_p = v_w + T * acc_now  # the model state extrapolated to t + T
         q_p = q_w + T * v_w + 0.5 * T * T * acc_now
-        acc_next = qdd_ref + st.kv * (qd_ref - v_p) + st.kp * (q_ref - q_p)  # Thelen 2003 Eq. 1
+        acc_next = qdd_ref[1] + st.kv * (qd_ref[1] - v_p) + st.kp * (q_ref[1] - q_p)  # Thelen 2003 Eq. 1
         return acc_now, acc_next
 
     def required_torques(self, state: ForwardState, acc_wing: np.ndarray) -> np.ndarray:
         """Wing-joint torques (14,) [N m] giving the wing accelerations ``acc_wing`` with the
-        free base DOFs unactuated, at the state's aerodynamic loads (hybrid partition)."""
-        ev = state.evaluation
-        dyn = self.dynamics
-        a = np.zeros(dyn.model.nv)
-        a[self.idx_wing] = acc_wing
-        if ev.loads is None:
-            tau = np.array(pin.rnea(dyn.model, self.data, ev.q, ev.v, a))
-        else:
-            tau = np.array(pin.rnea(dyn.model, self.data, ev.q, ev.v, a, ev.loads.fext))
-        f = self.idx_free
+        free base DOFs unactuated, at the state's aerodynamic loads (hybrid partition).
+
+        ``acc_wing`` may also be (14, k): k acceleration sets at once, torques (14, k)."""
+        return self._required_torques(state.evaluation, np.asarray(acc_wing, dtype=float))
+
+    def _required_torques(self, ev, acc_wing: np.ndarray) -> np.ndarray:
+        """τ⁰ = RNEA(q, q̇, [0, q̈_w], f^ext) = b + M_{:,w} q̈_w (RNEA is affine in q̈; b and M
+        come with the evaluation), then the free-DOF partition τ = τ⁰ + M_{:,f} q̈_f with
+        M_ff q̈_f = −τ⁰_f."""
+        w, f = self.idx_wing, self.idx_free
+        mass = ev.mass_matrix
+        bias = ev.bias if acc_wing.ndim == 1 else ev.bias[:, None]
+        tau = bias + mass[:, w] @ acc_wing
         if f.size:
-            cols = ev.mass_matrix[:, f]
-            tau += cols @ np.linalg.solve(cols[f], -tau[f])
-        return tau[self.idx_wing]
+            cols = mass[:, f]
+            m_ff, rhs = cols[f], -tau[f]
+            _, _, x, info = lapack.dgesv(m_ff, rhs)  # LU, as np.linalg.solve without its wrapper
+            tau += cols @ (x if info == 0 else np.linalg.solve(m_ff, rhs))
+        return tau[w]
 
     def solve_activations(self, state: ForwardState, tau_wing: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Static optimisation of both wings for the actuator torques ``tau_wing`` (14,) [N m]:
@@ -231,10 +259,8 @@ class ComputedMuscleControl:
         a = np.empty(self.dynamics.m)
         r = np.empty(14)
         arms = ev.moment_arms[self.idx_wing]
-        for side, rows, cols in self.sides:
-            a[cols], r[rows], _ = self.qps[side].solve(
-                arms[np.ix_(rows, cols)], f_act[cols], f_pas[cols], tau_wing[rows]
-            )
+        for qp, rows, cols in self._blocks:
+            a[cols], r[rows], _ = qp.solve(arms[rows, cols], f_act[cols], f_pas[cols], tau_wing[rows])
         return a, r, f_act, f_pas
 
     def initial_activations(self, state: ForwardState) -> np.ndarray:
@@ -252,16 +278,23 @@ class ComputedMuscleControl:
         w = self.idx_wing
         passive = ev.tau_passive[w]
         acc_now, acc_next = self._desired_accelerations(t, ev.q[w], ev.v[w])
-        tau_now = self.required_torques(state, acc_now) - passive
-        tau_next = self.required_torques(state, acc_next) - passive
+        tau = self._required_torques(ev, np.column_stack([acc_now, acc_next]))  # (14, 2)
+        tau_now, tau_next = tau[:, 0] - passive, tau[:, 1] - passive
         a_target, _, f_act, _ = self.solve_activations(state, tau_next)
-        law = dyn.setup.activation_law
-        s, a_reached = excitation_for_activation(ev.activation, a_target, self.period_s, dyn.mm, law)
-        a_mean = mean_activation(ev.activation, s, self.period_s, dyn.mm, law, self._samples)
+        s, a_reached = self._excite(ev.activation, a_target)
+        a_mean = mean_activation(ev.activation, s, self.period_s, dyn.mm, dyn.setup.activation_law, self._samples)
         tau_muscle = ev.tau_muscle[w] + ev.moment_arms[w] @ ((a_mean - ev.activation) * f_act)
         reserves = tau_now - tau_muscle  # torque balance over the coming interval
         self.last = {"tau_required": tau_now, "a_target": a_target, "a_reached": a_reached, "a_mean": a_mean}
         return s, reserves
+
+
+def _as_slice(index: np.ndarray) -> Any:
+    """A contiguous increasing index array as a slice (a view, no copy), else the array."""
+    index = np.asarray(index, dtype=int)
+    if index.size and np.array_equal(index, np.arange(index[0], index[0] + index.size)):
+        return slice(int(index[0]), int(index[0]) + index.size)
+    return index
 
 
 class OpenLoopPlayback:

@@ -74,6 +74,7 @@ from typing import Any, Protocol
 import numpy as np
 import pinocchio as pin
 from scipy.integrate import solve_ivp
+from scipy.linalg import lapack
 
 from ibis_pin.aero.blade_element import BladeElementModel
 from ibis_pin.exceptions import ParameterError, SolverError
@@ -86,14 +87,13 @@ from ibis_pin.muscle.activation import (
     activation_derivative,
     activation_rate_coefficients,
 )
-from ibis_pin.muscle.curves import (
-    buffer_elastic,
-    force_length,
-    parallel_elastic_static,
-    static_muscle_force,
-    time_scale,
+from ibis_pin.muscle.curves import ECCENTRIC_SLOPE_FACTOR, force_velocity, time_scale
+from ibis_pin.muscle.mtu import (
+    BALANCE_DENOMINATOR_FLOOR,
+    COS_ALPHA_FLOOR,
+    MTUParameters,
+    clip_optimal_pennation,
 )
-from ibis_pin.muscle.mtu import MTUParameters, contraction_norm, pennation_cosine
 from ibis_pin.muscle.steady_state import SteadyStateLUT, steady_state_fibre_length
 from ibis_pin.paths import attachment_geometry
 from ibis_pin.validation import dof_subset, vector3
@@ -206,6 +206,11 @@ class Evaluation:
         for key in self.__slots__:
             setattr(self, key, kwargs.get(key))
 
+    @classmethod
+    def _new(cls) -> Evaluation:
+        """An empty evaluation whose slots the caller fills (the per-step path)."""
+        return cls.__new__(cls)
+
 
 @dataclass
 class ForwardState:
@@ -308,6 +313,26 @@ class ForwardDynamics:
         self._q_template = bird.neutral().astype(float)
         self.n_state = 2 * self.n_u + self.m + self.m_c
         self.n_evaluations = 0
+        self._setup_kernels()
+
+    def _setup_kernels(self) -> None:
+        """Constant arrays and index maps of the per-step path, built once (the hot loop then
+        only indexes and does arithmetic; inputs are validated here and in :func:`simulate`)."""
+        mm, mtu, m_c = self.mm, self.mtu, self.m_c
+        self._attachments = self.bird.muscles.attachments
+        self._passive = bool(self.damping or self.limit_stiffness)
+        self._tril = np.tril_indices(self.model.nv, -1)
+        # compliant fibres: the state and the state shifted by the Jacobian difference step,
+        # side by side (2 m_c entries), as one vectorised contraction-dynamics call
+        self._tile_c = np.tile(np.arange(m_c), 2)
+        self._idx_c2 = self.idx_c[self._tile_c]
+        self._jac_shift = np.concatenate([np.zeros(m_c), np.full(m_c, FIBRE_JACOBIAN_STEP)])
+        self._l_opt_c2 = mtu.l_opt[self._idx_c2]
+        self._thick_c2 = np.sin(clip_optimal_pennation(mtu.alpha0[self._idx_c2], mm))  # w̃_t = sin α0
+        self._thick_s = np.sin(clip_optimal_pennation(self._s["alpha0"], mm))
+        self._fv_lo, self._fv_hi = 0.0, float(mm.N)  # curves.force_velocity_bounds
+        self._ecc_k = ECCENTRIC_SLOPE_FACTOR * mm.K
+        self._exp_overflow_possible = not mm.c < 0.0  # f_l = exp(c |x|³) cannot overflow for c < 0
 
     # ------------------------------------------------------------------ setup helpers
     def _resolve_modes(self, overrides: Mapping[str, str] | None) -> tuple[str, ...]:
@@ -387,21 +412,26 @@ class ForwardDynamics:
         """Geometry, aerodynamics, muscle forces, passive torques, M and the bias forces at
         packed state ``y`` and time ``t`` [s] (inputs not yet applied)."""
         self.n_evaluations += 1
-        q, v, a, lce_c = self.unpack(y)
+        n, m = self.n_u, self.m
+        q = self._q_template.copy()
+        v = self._zero_v.copy()
+        q[self.idx_u] = y[:n]
+        v[self.idx_u] = y[n : 2 * n]
+        a, lce_c = y[2 * n : 2 * n + m], y[2 * n + m :]
         model, data = self.model, self.data
-        m = self.m
+        nv = model.nv
         if self.setup.muscles:
-            geo = attachment_geometry(model, self.geometry_data, self.bird.muscles.attachments, q, v)
+            geo = attachment_geometry(model, self.geometry_data, self._attachments, q, v)
             l_mtu, v_mtu, arms = geo.lengths, geo.velocities, geo.moment_arms
             force, lce_norm, rate, parts = self._muscle_forces(l_mtu, v_mtu, a, lce_c)
             tau_muscle = arms @ force
         else:
             l_mtu = v_mtu = force = np.zeros(m)
-            arms = np.zeros((model.nv, m))
+            arms = np.zeros((nv, m))
             lce_norm, rate, parts = np.ones(m), np.zeros(self.m_c), {}
-            tau_muscle = np.zeros(model.nv)
-        tau_passive = np.zeros(model.nv)
-        if self.damping or self.limit_stiffness:
+            tau_muscle = np.zeros(nv)
+        tau_passive = np.zeros(nv)
+        if self._passive:
             w = self.idx_wing
             qw = q[w]
             k = self.limit_stiffness
@@ -413,15 +443,61 @@ class ForwardDynamics:
             bias = pin.rnea(model, data, q, v, self._zero_v)
         else:
             bias = pin.rnea(model, data, q, v, self._zero_v, loads.fext)
-        mass = pin.crba(model, data, q)
-        if not self._full_crba:
-            mass = np.triu(mass) + np.triu(mass, 1).T
-        return Evaluation(
-            t=t, q=q, v=v, activation=a, fibre_state=lce_c, l_mtu=l_mtu, v_mtu=v_mtu, moment_arms=arms,
-            fibre_length_norm=lce_norm, force=force, fibre_rate=rate, tau_muscle=tau_muscle,
-            tau_passive=tau_passive, mass_matrix=mass, bias=np.array(bias), loads=loads, parts=parts,
-            capacity=None,
-        )  # fmt: skip
+        bias = np.array(bias)
+        mass = np.array(pin.crba(model, data, q))
+        if not self._full_crba:  # crba fills the upper triangle: mirror it
+            mass[self._tril] = mass.T[self._tril]
+        ev = Evaluation._new()
+        ev.t, ev.q, ev.v, ev.activation, ev.fibre_state = t, q, v, a, lce_c
+        ev.l_mtu, ev.v_mtu, ev.moment_arms, ev.fibre_length_norm = l_mtu, v_mtu, arms, lce_norm
+        ev.force, ev.fibre_rate, ev.tau_muscle, ev.tau_passive = force, rate, tau_muscle, tau_passive
+        ev.mass_matrix, ev.bias, ev.loads, ev.parts, ev.capacity = mass, bias, loads, parts, None
+        return ev
+
+    def _pennation_cosine(self, l_ce_norm: np.ndarray, thickness: np.ndarray) -> np.ndarray:
+        """cos α at l̃_CE for fibre thickness w̃_t = sin α0 (precomputed; thesis Eq. 4.8, as
+        :func:`ibis_pin.muscle.mtu.pennation_cosine`)."""
+        ratio = thickness / np.maximum(l_ce_norm, np.finfo(float).tiny)
+        sin_alpha = np.minimum(np.where(thickness > 0.0, ratio, 0.0), 1.0)  # thesis Eq. 4.8
+        return np.sqrt(1.0 - sin_alpha**2)
+
+    def _fibre_curves(self, l_ce_norm: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """f_l (Eq. 4.2), f_PE* (Eq. 4.4) and f_BE (Eq. 4.5) at l̃_CE, as
+        :mod:`ibis_pin.muscle.curves`, in one place."""
+        mm = self.mm
+        x = np.abs((l_ce_norm - 1.0) / mm.w)
+        if self._exp_overflow_possible:
+            with np.errstate(over="ignore"):
+                f_l = np.exp(mm.c * x**3)
+        else:
+            f_l = np.exp(mm.c * x**3)  # thesis Eq. 4.2
+        f_pe = (np.maximum(l_ce_norm - 1.0, 0.0) / mm.eps_pe_ref) ** 2  # Eq. 4.4
+        f_be = (np.maximum(mm.l_min_norm - l_ce_norm, 0.0) / mm.eps_be_ref) ** 2  # Eq. 4.5
+        return f_l, f_pe, f_be
+
+    def _compliant(self, l_mtu: np.ndarray, a: np.ndarray, lce_c: np.ndarray):
+        """Contraction dynamics of the compliant fibres at the state and at the state shifted
+        by :data:`FIBRE_JACOBIAN_STEP` (2 m_c entries): the operations of
+        :func:`ibis_pin.muscle.mtu.contraction_norm` (thesis §4.8 steps II–IV, Eq. 4.19) on
+        precomputed constants. Returns u [l_opt/t_s], f_SE, f_l, f_PE*, f_BE, cos α."""
+        mm = self.mm
+        l_mtu_norm = l_mtu[self._idx_c2] / self._l_opt_c2
+        l_ce = lce_c[self._tile_c] + self._jac_shift
+        a_used = np.maximum(a[self._idx_c2], mm.a_min)  # SPEC §3 erratum 6 floor
+        cos_alpha = self._pennation_cosine(l_ce, self._thick_c2)
+        l_se = l_mtu_norm - l_ce * cos_alpha  # l_mtu = l_CE cos α + l_SE
+        f_se = (np.maximum(l_se / self._c2["l_slack_norm"] - 1.0, 0.0) / mm.eps_se_ref) ** 2  # Eq. 4.6
+        f_l, f_pe, f_be = self._fibre_curves(l_ce)
+        f_m = f_se / np.maximum(cos_alpha, COS_ALPHA_FLOOR)  # F_t = F_m cos α
+        denominator = np.maximum(a_used * f_l + f_pe, BALANCE_DENOMINATOR_FLOOR)
+        f = np.minimum(np.maximum((f_m + f_be) / denominator, self._fv_lo), self._fv_hi)  # Eq. 4.19, clipped
+        k, n_ecc = mm.K, mm.N  # Eq. 4.3 inverted on both branches (curves.force_velocity_inverse)
+        f_con = np.minimum(f, 1.0)
+        f_ecc = np.maximum(f, 1.0)
+        u_con = (1.0 - f_con) / (1.0 + k * f_con)
+        denominator = np.minimum(self._ecc_k * (f_ecc - n_ecc) - (n_ecc - 1.0), -np.finfo(float).eps)
+        u = np.where(f <= 1.0, u_con, (f_ecc - 1.0) / denominator)
+        return u, f_se, f_l, f_pe, f_be, cos_alpha
 
     def _muscle_forces(self, l_mtu, v_mtu, a, lce_c):
         """MTU forces [N], l̃_CE of every muscle, compliant fibre rates [l_opt/s] and the
@@ -432,30 +508,24 @@ class ForwardDynamics:
         rate = np.zeros(self.m_c)
         parts: dict[str, Any] = {}
         if self.m_c:
-            c, p, mc = self.idx_c, self._c, self.m_c
-            # the state and the state shifted by the difference step, in one vectorised call
-            both = contraction_norm(
-                np.tile(l_mtu[c] / p["l_opt"], 2),
-                np.concatenate([lce_c, lce_c + FIBRE_JACOBIAN_STEP]),
-                np.tile(a[c], 2),
-                self._c2["l_slack_norm"],
-                self._c2["alpha0"],
-                mm,
-            )
-            rates = -both.u / self.t_s  # u = −t_s dl̃_CE/dt (Eq. 4.19 inverted)
+            c, mc = self.idx_c, self.m_c
+            both = self._compliant(l_mtu, a, lce_c)
+            rates = -both[0] / self.t_s  # u = −t_s dl̃_CE/dt (Eq. 4.19 inverted)
             rate = rates[:mc]
-            force[c] = p["f_iso"] * both.f_se[:mc]  # tendon force (thesis §4.8 step II)
+            force[c] = self._c["f_iso"] * both[1][:mc]  # tendon force (thesis §4.8 step II)
             lce_norm[c] = lce_c
             parts["compliant"] = both
             parts["fibre_jacobian"] = (rates[mc:] - rate) / FIBRE_JACOBIAN_STEP
         if self.idx_s.size:
             s_, p = self.idx_s, self._s
-            ln = self.lut.fibre_length_norm(l_mtu[s_], a[s_])  # thesis Eq. 4.21 via the LUT
-            cos_alpha = pennation_cosine(ln, p["alpha0"], mm)
-            f_static = static_muscle_force(ln, a[s_], mm)  # Eq. 4.22: a f_l + f_PE* − f_BE
+            a_s = a[s_]
+            ln = self.lut.fibre_length_norm(l_mtu[s_], a_s)  # thesis Eq. 4.21 via the LUT
+            cos_alpha = self._pennation_cosine(ln, self._thick_s)
+            f_l, f_pe, f_be = self._fibre_curves(ln)
+            f_static = a_s * f_l + f_pe - f_be  # Eq. 4.22: a f_l + f_PE* − f_BE
             force[s_] = np.maximum(p["f_iso"] * f_static * cos_alpha, 0.0)  # a tendon cannot push
             lce_norm[s_] = ln
-            parts["steady_state"] = (ln, cos_alpha)
+            parts["steady_state"] = (f_l, f_pe, f_be, cos_alpha)
         if self.idx_r.size:
             r_, p = self.idx_r, self._r
             fs = rigid_tendon_fibre_state(
@@ -481,16 +551,16 @@ class ForwardDynamics:
         m, mm = self.m, self.mm
         f_act, f_pas = np.zeros(m), np.zeros(m)
         if "compliant" in ev.parts:
-            st, c, p, mc = ev.parts["compliant"], self.idx_c, self._c, self.m_c
-            ln = ev.fibre_length_norm[c]
-            cos_alpha = st.cos_alpha[:mc]
-            f_act[c] = p["f_iso"] * force_length(ln, mm) * st.f_v[:mc] * cos_alpha
-            f_pas[c] = p["f_iso"] * (st.f_pe[:mc] - st.f_be[:mc]) * cos_alpha
+            u, _, f_l, f_pe, f_be, cos_alpha = (x[: self.m_c] for x in ev.parts["compliant"])
+            c, f_iso = self.idx_c, self._c["f_iso"]
+            f_v = force_velocity(u, mm)
+            f_act[c] = f_iso * f_l * f_v * cos_alpha
+            f_pas[c] = f_iso * (f_pe * f_v - f_be) * cos_alpha
         if "steady_state" in ev.parts:
-            ln, cos_alpha = ev.parts["steady_state"]
-            s_, p = self.idx_s, self._s
-            f_act[s_] = p["f_iso"] * force_length(ln, mm) * cos_alpha
-            f_pas[s_] = p["f_iso"] * (parallel_elastic_static(ln, mm) - buffer_elastic(ln, mm)) * cos_alpha
+            f_l, f_pe, f_be, cos_alpha = ev.parts["steady_state"]
+            s_, f_iso = self.idx_s, self._s["f_iso"]
+            f_act[s_] = f_iso * f_l * cos_alpha
+            f_pas[s_] = f_iso * (f_pe - f_be) * cos_alpha
         if "rigid" in ev.parts:
             fs = ev.parts["rigid"]
             f_act[self.idx_r], f_pas[self.idx_r] = fs.f_active, fs.f_passive
@@ -509,7 +579,9 @@ class ForwardDynamics:
         acc = np.zeros(self.model.nv)
         if self.n_u:
             rhs = (self.generalized_force(ev, reserves) - ev.bias)[self.idx_u]
-            acc[self.idx_u] = np.linalg.solve(ev.mass_matrix[self._uu], rhs)
+            mass_uu = ev.mass_matrix[self._uu]
+            _, _, x, info = lapack.dgesv(mass_uu, rhs)  # LU with partial pivoting, as np.linalg.solve
+            acc[self.idx_u] = x if info == 0 else np.linalg.solve(mass_uu, rhs)
         return acc
 
     def derivative(self, t: float, y: np.ndarray, stimulation: np.ndarray, reserves: np.ndarray) -> np.ndarray:
@@ -697,17 +769,40 @@ class ForwardResult:
 
 
 class _Recorder:
-    """Collects one row per sample; stacks them at the end."""
+    """Collects one sample per step as references (no per-step arithmetic) and derives and
+    stacks the :class:`ForwardResult` arrays once at the end."""
 
-    def __init__(self):
-        self.rows: dict[str, list] = {}
+    def __init__(self, dynamics: ForwardDynamics):
+        self.dynamics = dynamics
+        self.rows: list[tuple] = []
 
-    def add(self, **values: Any) -> None:
-        for key, value in values.items():
-            self.rows.setdefault(key, []).append(value)
+    def add(self, ev: Evaluation, s: np.ndarray, r: np.ndarray, acc: np.ndarray) -> None:
+        self.rows.append((ev, s, r, acc))
 
     def stacked(self) -> dict[str, np.ndarray]:
-        return {k: np.array(v) for k, v in self.rows.items()}
+        dyn = self.dynamics
+        w = dyn.idx_wing
+        evs = [row[0] for row in self.rows]
+
+        def stack(key: str) -> np.ndarray:
+            return np.array([getattr(ev, key) for ev in evs])
+
+        reserve = np.array([row[2] for row in self.rows])
+        tau_muscle, tau_passive = stack("tau_muscle")[:, w], stack("tau_passive")[:, w]
+        loads = [ev.loads for ev in evs]
+        aero = loads[0] is not None
+        none3 = np.zeros((len(evs), 3))
+        return {
+            "t": np.array([ev.t for ev in evs]), "q": stack("q"), "v": stack("v"),
+            "acc": np.array([row[3] for row in self.rows]), "activation": stack("activation"),
+            "excitation": np.array([row[1] for row in self.rows]),
+            "fibre_length": stack("fibre_length_norm") * dyn.mtu.l_opt, "muscle_force": stack("force"),
+            "mtu_length": stack("l_mtu"), "mtu_velocity": stack("v_mtu"), "reserve": reserve,
+            "tau_muscle": tau_muscle, "tau_passive": tau_passive, "tau": tau_muscle + tau_passive + reserve,
+            "aero_force": np.array([x.wing_force_N + x.body_drag_N for x in loads]) if aero else none3,
+            "aero_power": np.array([x.power_W for x in loads]) if aero else np.zeros(len(evs)),
+            "aero_moment": np.array([x.moment_N_m for x in loads]) if aero else none3,
+        }  # fmt: skip
 
 
 def _check_inputs(t: float, stimulation, reserves, m: int) -> tuple[np.ndarray, np.ndarray]:
@@ -717,9 +812,10 @@ def _check_inputs(t: float, stimulation, reserves, m: int) -> tuple[np.ndarray, 
         raise ParameterError("controller", f"returned stimulations of shape {s.shape}, expected ({m},)")
     if r.shape != (14,):
         raise ParameterError("controller", f"returned reserves of shape {r.shape}, expected (14,)")
-    if not (np.all(np.isfinite(s)) and np.all(np.isfinite(r))):
+    # one finiteness test on a sum (NaN and ±inf propagate), the element-wise one if it fails
+    if not math.isfinite(float(s.sum()) + float(r.sum())) and not (np.isfinite(s).all() and np.isfinite(r).all()):
         raise SolverError(f"controller returned non-finite inputs at t = {t:.6g} s")
-    return np.clip(s, 0.0, 1.0), r
+    return np.minimum(np.maximum(s, 0.0), 1.0), r
 
 
 def simulate(
@@ -768,27 +864,15 @@ def simulate(
             )
         h = period / n_sub
         step = dynamics.step_semi_implicit if setup.method == "semi-implicit" else dynamics.step_rk4
-    rec = _Recorder()
+    rec = _Recorder(dynamics)
+    record = rec.add
     dynamics.n_evaluations = 0
     m = dynamics.m
-
-    def record(ev: Evaluation, s: np.ndarray, r: np.ndarray, acc: np.ndarray) -> None:
-        loads = ev.loads
-        w = dynamics.idx_wing
-        rec.add(
-            t=ev.t, q=ev.q, v=ev.v, acc=acc, activation=ev.activation, excitation=s,
-            fibre_length=ev.fibre_length_norm * dynamics.mtu.l_opt, muscle_force=ev.force,
-            mtu_length=ev.l_mtu, mtu_velocity=ev.v_mtu, reserve=r, tau_muscle=ev.tau_muscle[w],
-            tau_passive=ev.tau_passive[w], tau=ev.tau_muscle[w] + ev.tau_passive[w] + r,
-            aero_force=np.zeros(3) if loads is None else loads.wing_force_N + loads.body_drag_N,
-            aero_power=0.0 if loads is None else loads.power_W,
-            aero_moment=np.zeros(3) if loads is None else loads.moment_N_m,
-        )  # fmt: skip
 
     nu = dynamics.n_u
 
     def diverged(y_new: np.ndarray) -> str | None:
-        if not np.all(np.isfinite(y_new)):
+        if not math.isfinite(float(y_new.sum())) and not np.isfinite(y_new).all():
             return "non-finite state"
         if nu and np.max(np.abs(y_new[nu : 2 * nu])) > DIVERGENCE_RATE_LIMIT:
             return f"a generalised velocity exceeds {DIVERGENCE_RATE_LIMIT:g} m/s or rad/s"

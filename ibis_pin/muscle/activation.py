@@ -49,7 +49,7 @@ def _check_law(law: str) -> None:
 
 
 def _effective_stimulation(s: ArrayLike, model, law: str, floor: bool) -> np.ndarray:
-    s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
+    s = np.minimum(np.maximum(np.asarray(s, dtype=float), 0.0), 1.0)  # clip to [0, 1]
     if floor and law != "eq420":
         s = np.maximum(s, model.s_min)  # SPEC §3 erratum 6: stimulation floor s_min
     return s

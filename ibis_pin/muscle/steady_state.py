@@ -28,6 +28,7 @@ interpolation error against :func:`steady_state_fibre_length` is measured by
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
@@ -204,19 +205,26 @@ class SteadyStateLUT:
             & (sqrt_a <= self.sqrt_a_grid[-1])
         )
 
+    @cached_property
+    def _flat(self) -> tuple[np.ndarray, int, np.ndarray, np.ndarray]:
+        """The table flattened, its row stride, each muscle's table offset and the four corner
+        offsets of a cell (00, 10, 01, 11), built once for :meth:`fibre_length_norm`."""
+        _, n_path, n_a = self.table.shape
+        base = np.asarray(self.table_index, dtype=np.intp) * (n_path * n_a)
+        corners = np.array([0, n_a, 1, n_a + 1], dtype=np.intp)
+        return np.ascontiguousarray(self.table).ravel(), n_a, base, corners
+
     def fibre_length_norm(self, l_mtu: ArrayLike, a: ArrayLike) -> np.ndarray:
         """Interpolated l̃_CE* [l_opt]; ``l_mtu`` [m] and ``a`` [-] of shape (m,) or (…, m)."""
         path = np.asarray(l_mtu, dtype=float) / self.l_opt - self.l_slack_norm
         sqrt_a = np.sqrt(np.maximum(np.asarray(a, dtype=float), 0.0))
         x, i = _cell(path, self.path_grid)
         y, j = _cell(sqrt_a, self.sqrt_a_grid)
-        t, k = self.table, self.table_index
-        return (
-            t[k, i, j] * (1 - x) * (1 - y)
-            + t[k, i + 1, j] * x * (1 - y)
-            + t[k, i, j + 1] * (1 - x) * y
-            + t[k, i + 1, j + 1] * x * y
-        )
+        flat, n_a, base, corners = self._flat
+        cell = base + i * n_a + j  # node (i, j) of each muscle's table
+        t00, t10, t01, t11 = flat[np.add.outer(corners, cell)]  # one gather for the 4 corners
+        x1, y1 = 1 - x, 1 - y
+        return t00 * x1 * y1 + t10 * x * y1 + t01 * x1 * y + t11 * x * y
 
     def fibre_length(self, l_mtu: ArrayLike, a: ArrayLike) -> np.ndarray:
         """Interpolated steady-state fibre length l_CE* [m] of every muscle (shape (m,))."""
@@ -248,6 +256,6 @@ class SteadyStateLUT:
 def _cell(value: np.ndarray, grid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Lower node index and fractional position in a uniform grid, clamped to the grid."""
     step = grid[1] - grid[0]
-    position = np.clip((value - grid[0]) / step, 0.0, grid.size - 1)
+    position = np.minimum(np.maximum((value - grid[0]) / step, 0.0), grid.size - 1)
     index = np.minimum(position.astype(int), grid.size - 2)
     return position - index, index
