@@ -77,7 +77,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     v = summary["mean_velocity_m_s"]
     worst = max(summary["tracking_rms_deg"].items(), key=lambda kv: kv[1])
     print(
-        f"{summary['controller']} simulation, {summary['duration_s']:g} s at {args.speed:g} m/s: "
+        f"{summary['controller']} simulation, {summary['duration_s']:g} s at {summary['speed_target_m_s']:g} m/s: "
         f"mean velocity ({v[0]:.3f}, {v[1]:.3f}, {v[2]:.3f}) m/s, worst tracking RMS {worst[1]:.3f} deg ({worst[0]}), "
         f"real-time factor {summary['real_time_factor']:.2f}"
     )
@@ -130,7 +130,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_flight)
 
     p = sub.add_parser("simulate", help="muscle-driven forward simulation (CMC tracking or open-loop playback)")
-    p.add_argument("--speed", type=float, default=15.0, help="speed of the trimmed reference flight [m/s]")
+    p.add_argument("--speed", type=float, default=None,
+                   help="speed of the trimmed reference flight [m/s] (default: the parameter file's gait speed)")
     p.add_argument("--duration", type=float, default=2.0, help="simulated time [s] (default 2)")
     p.add_argument("--controller", choices=("cmc", "open-loop"), default="cmc", help="controller (default cmc)")
     p.add_argument("--no-html", action="store_true", help="do not write replay.html")

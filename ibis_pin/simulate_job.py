@@ -94,7 +94,7 @@ def build_controller(
 
 
 def run_simulation(
-    speed_m_s: float = 15.0,
+    speed_m_s: float | None = None,
     duration_s: float = 2.0,
     controller: str = "cmc",
     params: BirdParams | str | Path | None = None,
@@ -106,7 +106,8 @@ def run_simulation(
 ) -> dict[str, Any]:
     """Muscle-driven level flight at ``speed_m_s`` for ``duration_s``: trim, control, report.
 
-    :param speed_m_s: target mean forward speed V [m/s] (> 0) of the trimmed reference.
+    :param speed_m_s: target mean forward speed V [m/s] (> 0) of the trimmed reference;
+        default the parameter file's ``gait.speed_m_s``.
     :param duration_s: simulated time [s] (> 0).
     :param controller: ``"cmc"`` (computed muscle control) or ``"open-loop"`` (playback of
         the inverse-dynamics excitations; a run that diverges stops there and says so).
@@ -123,13 +124,15 @@ def run_simulation(
     :raises SolverError: the CMC simulation diverges (nothing is written).
     """
     start = time.perf_counter()
-    speed = positive_number("speed_m_s", speed_m_s)
+    if speed_m_s is not None:
+        positive_number("speed_m_s", speed_m_s)
     duration = positive_number("duration_s", duration_s)
     if controller not in CONTROLLERS:
         raise ParameterError("controller", f"{controller!r} is not one of {list(CONTROLLERS)}")
     say = progress or (lambda _line: None)
 
     bird = load_bird(params)
+    speed = bird.params.gait.speed_m_s if speed_m_s is None else positive_number("speed_m_s", speed_m_s)
     say(f"trimming level flight at {speed:g} m/s")
     trim_result = trim_with_continuation(bird, speed, progress=progress)
     if setup is None:
