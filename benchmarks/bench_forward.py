@@ -3,6 +3,12 @@ time goes. Prints figures; asserts nothing.
 
 Usage: ``python benchmarks/bench_forward.py [--duration 1.0] [--profile-top 15] [--step-check]``
 
+Also compares, back to back in the same process, one model evaluation with the shared
+kinematics pass (the muscle paths and the aerodynamics read one ``computeJointJacobians``,
+aero loads as Σ Jᵀ f) against the earlier route of separate passes (``attachment_geometry``,
+``BladeElementModel.evaluate``, ``rnea`` with a ``pin.StdVec_Force`` fext), per evaluation and
+as CMC / open-loop real-time factors.
+
 Real-time factor = simulated seconds per wall-clock second (targets of issue 7 on the
 2-core machine: ≥ 1 for CMC, ≥ 10 for open-loop playback). The open-loop wing diverges
 without feedback after ~0.4 s; its factor is measured over what it simulated.
@@ -25,11 +31,13 @@ import time
 import timeit
 
 import numpy as np
+import pinocchio as pin
 
 from ibis_pin.control import ExcitationInverter, OpenLoopPlayback, excitation_for_activation
-from ibis_pin.forward import ForwardDynamics, ForwardSetup, simulate
+from ibis_pin.forward import Evaluation, ForwardDynamics, ForwardSetup, simulate
+from ibis_pin.joint_kinematics import joint_kinematics
 from ibis_pin.model import load_bird
-from ibis_pin.paths import attachment_geometry
+from ibis_pin.paths import attachment_geometry, attachment_geometry_at
 from ibis_pin.simulate_job import build_controller, initial_configuration
 from ibis_pin.trim import trim
 
@@ -42,6 +50,80 @@ def _load() -> str:
     """The load average (1, 5, 15 min) of the machine, for the record."""
     path = pathlib.Path("/proc/loadavg")
     return " ".join(path.read_text().split()[:3]) if path.exists() else "n/a"
+
+
+class SeparatePasses(ForwardDynamics):
+    """The model evaluation before the shared kinematics pass, for comparison only: the
+    muscle paths and the aerodynamics each run their own Pinocchio pass, the aero loads
+    enter ``rnea`` as a ``pin.StdVec_Force`` fext."""
+
+    def evaluate(self, t: float, y: np.ndarray) -> Evaluation:
+        self.n_evaluations += 1
+        n, m = self.n_u, self.m
+        q = self._q_template.copy()
+        v = self._zero_v.copy()
+        q[self.idx_u] = y[:n]
+        v[self.idx_u] = y[n : 2 * n]
+        a, lce_c = y[2 * n : 2 * n + m], y[2 * n + m :]
+        model, data = self.model, self.data
+        nv = model.nv
+        if self.setup.muscles:
+            geo = attachment_geometry(model, self.geometry_data, self._attachments, q, v)
+            l_mtu, v_mtu, arms = geo.lengths, geo.velocities, geo.moment_arms
+            force, lce_norm, rate, parts = self._muscle_forces(l_mtu, v_mtu, a, lce_c)
+            tau_muscle = arms @ force
+        else:
+            l_mtu = v_mtu = force = np.zeros(m)
+            arms = np.zeros((nv, m))
+            lce_norm, rate, parts = np.ones(m), np.zeros(self.m_c), {}
+            tau_muscle = np.zeros(nv)
+        tau_passive = np.zeros(nv)
+        if self._passive:
+            w = self.idx_wing
+            qw = q[w]
+            k = self.limit_stiffness
+            tau_passive[w] = (
+                -self.damping * v[w] - k * np.maximum(qw - self.q_upper, 0.0) + k * np.maximum(self.q_lower - qw, 0.0)
+            )
+        loads = self.aero.evaluate(q, v, self.wind) if self.aero is not None else None
+        if loads is None:
+            bias = pin.rnea(model, data, q, v, self._zero_v)
+        else:
+            bias = pin.rnea(model, data, q, v, self._zero_v, loads.fext)
+        bias = np.array(bias)
+        mass = np.array(pin.crba(model, data, q))
+        if not self._full_crba:
+            mass[self._tril] = mass.T[self._tril]
+        ev = Evaluation._new()
+        ev.t, ev.q, ev.v, ev.activation, ev.fibre_state = t, q, v, a, lce_c
+        ev.l_mtu, ev.v_mtu, ev.moment_arms, ev.fibre_length_norm = l_mtu, v_mtu, arms, lce_norm
+        ev.force, ev.fibre_rate, ev.tau_muscle, ev.tau_passive = force, rate, tau_muscle, tau_passive
+        ev.mass_matrix, ev.bias, ev.loads, ev.parts, ev.capacity = mass, bias, loads, parts, None
+        return ev
+
+
+def compare_routes(bird, tr, q0, v0, duration: float) -> None:
+    """Shared kinematics pass against separate passes, back to back (module docstring)."""
+    setup = ForwardSetup(free_dofs=tr.setup.free_dofs)
+    routes = {"separate passes": SeparatePasses(bird, setup), "shared pass": ForwardDynamics(bird, setup)}
+    y = routes["shared pass"].initial_state(q0, v0, 0.05)
+    print("\nmodel evaluation, routes interleaved (best of 5 x 300 calls each):")
+    best = {name: np.inf for name in routes}
+    for _ in range(5):
+        for name, dyn in routes.items():
+            best[name] = min(best[name], _per_call_us(functools.partial(dyn.evaluate, 0.0, y), 300))
+    for name, us in best.items():
+        print(f"  {name:<18s} {us:8.1f} us  (load {_load()})")
+    print("real-time factors, routes back to back (open loop until divergence):")
+    for controller in ("cmc", "open-loop"):
+        for name, dyn in routes.items():
+            ctrl, y0 = build_controller(bird, dyn, tr, controller, q0, v0)
+            res = simulate(dyn, ctrl, y0, duration, on_divergence="stop")
+            per_step = res.wall_time_s / max(res.n_evaluations, 1) * 1e6
+            print(
+                f"  {controller:<9s} {name:<18s} real-time factor {res.real_time_factor:6.3f} "
+                f"({per_step:5.0f} us per step, {res.duration_s:.3f} s simulated; load {_load()})"
+            )
 
 
 def step_check(bird, tr, q0, v0, inverse) -> None:
@@ -87,10 +169,15 @@ def main() -> None:
     ev = dyn.evaluate(0.0, y)
     s, r = np.full(20, 0.1), np.zeros(14)
     table = bird.muscles.attachments
+    kin_args = (dyn.model, dyn.geometry_data, dyn._kin_joints, ev.q, dyn._kin_mask)
+    kin = joint_kinematics(*kin_args, local_jacobians=True)
     timings = {
         "model evaluation (paths + aero + muscles + rnea + crba)": lambda: dyn.evaluate(0.0, y),
-        "  of which aerodynamics (blade element)": lambda: dyn.aero.evaluate(ev.q, ev.v),
-        "  of which muscle paths (attachment_geometry)": lambda: attachment_geometry(
+        "  of which the shared kinematics pass (7 joints)": lambda: joint_kinematics(*kin_args, local_jacobians=True),
+        "  of which aerodynamics from it": lambda: dyn.aero.loads_from_kinematics(kin, ev.v, dyn.wind),
+        "  of which muscle paths from it": lambda: attachment_geometry_at(table, kin, ev.v),
+        "  (own pass) aerodynamics (BladeElementModel.evaluate)": lambda: dyn.aero.evaluate(ev.q, ev.v),
+        "  (own pass) muscle paths (attachment_geometry)": lambda: attachment_geometry(
             dyn.model, dyn.geometry_data, table, ev.q, ev.v
         ),
         "semi-implicit step after the evaluation": lambda: dyn.step_semi_implicit(ev, y, 1e-3, s, r),
@@ -103,6 +190,7 @@ def main() -> None:
     }
     for label, fn in timings.items():
         print(f"{label:<58s} {_per_call_us(fn, 300):8.1f} us")
+    compare_routes(bird, tr, q0, v0, args.duration)
 
     for controller in ("cmc", "open-loop"):
         ctrl, y0 = build_controller(bird, dyn, tr, controller, q0, v0)

@@ -26,7 +26,16 @@ Generalised forces on the wing joints: τ = R(q) F_mtu + r + τ_passive, with th
 R of :mod:`ibis_pin.paths` (τ = R F, SPEC §2), reserve torques r from the controller and the
 passive joint model τ_passive = −c q̇ − k (q − q_max)₊ + k (q_min − q)₊ (``[joints]``
 damping and limit stiffness of the parameter file). Aerodynamic loads (blade element plus
-body drag) enter as Pinocchio ``fext``.
+body drag) enter as external spatial forces f_j on the segments' joints.
+
+**One kinematics pass per evaluation.** The muscle paths and the aerodynamics need the
+placements and Jacobians of the same seven joints (the six wing segments and the body):
+one ``pin.computeJointJacobians`` gathers them (:mod:`ibis_pin.joint_kinematics`) and both
+read them (:func:`ibis_pin.paths.attachment_geometry_at`,
+:meth:`~ibis_pin.aero.blade_element.BladeElementModel.loads_from_kinematics`). The external
+forces enter through RNEA's linearity in fext, RNEA(q, q̇, 0, f^ext) = RNEA(q, q̇, 0, 0) −
+Σ_j J_jᵀ f_j (:func:`ibis_pin.joint_kinematics.external_generalized_force`), with the same
+Jacobians.
 
 **Dynamics.** With the locked DOFs held (q̇ = q̈ = 0), the equation of motion
 M q̈ + b = τ + Σ Jᵀ f^ext restricted to the unlocked rows and columns is
@@ -80,6 +89,7 @@ from ibis_pin.aero.blade_element import BladeElementModel
 from ibis_pin.exceptions import ParameterError, SolverError
 from ibis_pin.flight import BASE_DOFS
 from ibis_pin.inverse import rigid_tendon_fibre_state
+from ibis_pin.joint_kinematics import external_generalized_force, joint_kinematics, support_mask
 from ibis_pin.morphology import tendon_class
 from ibis_pin.muscle.activation import (
     ACTIVATION_LAWS,
@@ -95,7 +105,7 @@ from ibis_pin.muscle.mtu import (
     clip_optimal_pennation,
 )
 from ibis_pin.muscle.steady_state import SteadyStateLUT, steady_state_fibre_length
-from ibis_pin.paths import attachment_geometry
+from ibis_pin.paths import attachment_geometry, attachment_geometry_at
 from ibis_pin.validation import dof_subset, vector3
 
 #: Contraction models selectable per muscle.
@@ -320,6 +330,17 @@ class ForwardDynamics:
         only indexes and does arithmetic; inputs are validated here and in :func:`simulate`)."""
         mm, mtu, m_c = self.mm, self.mtu, self.m_c
         self._attachments = self.bird.muscles.attachments
+        # the joints the shared kinematics pass gathers (muscle attachments, aero frames)
+        joints = list(self._attachments.joint_list) if self.setup.muscles else []
+        if self.aero is not None:
+            joints += list(self.aero.kinematic_joints)
+        self._kin_joints = tuple(dict.fromkeys(joints))
+        self._kin_mask = support_mask(self.model, list(self._kin_joints))
+        self._load_slots = (
+            np.array([self._kin_joints.index(j) for j in self.aero.kinematic_joints], dtype=int)
+            if self.aero is not None
+            else None
+        )
         self._passive = bool(self.damping or self.limit_stiffness)
         self._tril = np.tril_indices(self.model.nv, -1)
         # compliant fibres: the state and the state shifted by the Jacobian difference step,
@@ -420,8 +441,15 @@ class ForwardDynamics:
         a, lce_c = y[2 * n : 2 * n + m], y[2 * n + m :]
         model, data = self.model, self.data
         nv = model.nv
+        if self._kin_joints:
+            if self.setup.muscles and not math.isfinite(float(q.sum()) + float(v.sum())):
+                name = "q" if not np.isfinite(q).all() else "v"
+                raise ParameterError(name, f"must be a finite vector of length {q.size if name == 'q' else v.size}")
+            kin = joint_kinematics(
+                model, self.geometry_data, self._kin_joints, q, self._kin_mask, local_jacobians=self.aero is not None
+            )
         if self.setup.muscles:
-            geo = attachment_geometry(model, self.geometry_data, self._attachments, q, v)
+            geo = attachment_geometry_at(self._attachments, kin, v)
             l_mtu, v_mtu, arms = geo.lengths, geo.velocities, geo.moment_arms
             force, lce_norm, rate, parts = self._muscle_forces(l_mtu, v_mtu, a, lce_c)
             tau_muscle = arms @ force
@@ -438,12 +466,12 @@ class ForwardDynamics:
             tau_passive[w] = (
                 -self.damping * v[w] - k * np.maximum(qw - self.q_upper, 0.0) + k * np.maximum(self.q_lower - qw, 0.0)
             )
-        loads = self.aero.evaluate(q, v, self.wind) if self.aero is not None else None
-        if loads is None:
-            bias = pin.rnea(model, data, q, v, self._zero_v)
+        bias = np.array(pin.rnea(model, data, q, v, self._zero_v))
+        if self.aero is not None:
+            loads = self.aero.loads_from_kinematics(kin, v, self.wind)
+            bias -= external_generalized_force(kin, self._load_slots, loads.fext_N)  # RNEA linear in fext
         else:
-            bias = pin.rnea(model, data, q, v, self._zero_v, loads.fext)
-        bias = np.array(bias)
+            loads = None
         mass = np.array(pin.crba(model, data, q))
         if not self._full_crba:  # crba fills the upper triangle: mirror it
             mass[self._tril] = mass.T[self._tril]

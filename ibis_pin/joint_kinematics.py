@@ -48,7 +48,9 @@ class JointKinematics:
 
     ``rotation`` R_joint_to_world (F × k × 3 × 3); ``origin_world`` joint origins [m]
     (F × k × 3); ``jacobian_world`` Pinocchio's world-frame Jacobian of all joints
-    (F × 6 × n_v); ``mask`` (k × n_v) DOFs supporting each joint.
+    (F × 6 × n_v); ``mask`` (k × n_v) DOFs supporting each joint; ``jacobian_local``
+    the joints' ``LOCAL`` Jacobians (F × k × 6 × n_v, zero off each joint's support: its
+    spatial velocity in its own frame is J_local v) when gathered, else None.
     """
 
     joints: tuple[int, ...]
@@ -56,6 +58,7 @@ class JointKinematics:
     origin_world: np.ndarray
     jacobian_world: np.ndarray
     mask: np.ndarray
+    jacobian_local: np.ndarray | None = None
 
     @property
     def n_frames(self) -> int:
@@ -93,9 +96,19 @@ class JointKinematics:
         return (v[:, None, :] * self.mask[None]) @ self.jacobian_world.swapaxes(1, 2)
 
 
-def joint_kinematics(model: pin.Model, data: pin.Data, joints, q: np.ndarray) -> JointKinematics:
+def joint_kinematics(
+    model: pin.Model,
+    data: pin.Data,
+    joints,
+    q: np.ndarray,
+    mask: np.ndarray | None = None,
+    local_jacobians: bool = False,
+) -> JointKinematics:
     """Gather the placements of ``joints`` (Pinocchio ids) and the world Jacobian at every
-    configuration of ``q`` (F × n_q): one ``computeJointJacobians`` per configuration."""
+    configuration of ``q`` (F × n_q, or one configuration (n_q,) as F = 1): one
+    ``computeJointJacobians`` per configuration. ``mask`` is :func:`support_mask` of
+    ``joints`` if the caller has it already (a per-step caller builds it once);
+    ``local_jacobians`` also gathers the joints' ``LOCAL`` Jacobians (``getJointJacobian``)."""
     q = np.atleast_2d(np.asarray(q, dtype=float))
     if q.shape[1:] != (model.nq,):
         raise ParameterError("q", f"must have shape (F, {model.nq}), got {q.shape}")
@@ -103,16 +116,39 @@ def joint_kinematics(model: pin.Model, data: pin.Data, joints, q: np.ndarray) ->
     n, k = q.shape[0], len(joint_list)
     homogeneous = np.empty((n, k, 4, 4))
     jac = np.empty((n, 6, model.nv))
-    compute, oMi = pin.computeJointJacobians, data.oMi
+    local = np.empty((n, k, 6, model.nv)) if local_jacobians else None
+    compute, oMi, joint_jacobian, frame = pin.computeJointJacobians, data.oMi, pin.getJointJacobian, pin.LOCAL
     for f in range(n):
         compute(model, data, q[f])  # also runs the forward kinematics
         if k:
             homogeneous[f] = [oMi[j].homogeneous for j in joint_list]
+            if local_jacobians:
+                local[f] = [joint_jacobian(model, data, j, frame) for j in joint_list]
         jac[f] = data.J
     return JointKinematics(
         joints=tuple(joint_list),
         rotation=homogeneous[:, :, :3, :3],
         origin_world=homogeneous[:, :, :3, 3],
         jacobian_world=jac,
-        mask=support_mask(model, joint_list),
+        mask=support_mask(model, joint_list) if mask is None else mask,
+        jacobian_local=local,
     )
+
+
+def external_generalized_force(kin: JointKinematics, slots: np.ndarray, fext_N: np.ndarray, k: int = 0) -> np.ndarray:
+    """Σ_j J_jᵀ f_j (n_v,) [N, N m] at configuration ``k`` of ``kin`` of spatial forces
+    ``fext_N`` (s × 6: force [N], moment [N m] about the joint origin, joint frame, as
+    Pinocchio's ``fext``) on the gathered joints ``slots`` (s,): the single-configuration
+    :func:`ibis_pin.flight.external_generalized_forces`. With the wrench about the world
+    origin w_0 = (R f, R n + p × R f), Σ_j J_jᵀ f_j = Σ_j mask_j ∘ (J_worldᵀ w_0,j); RNEA is
+    linear in fext, so RNEA(q, q̇, q̈, fext) = RNEA(q, q̇, q̈, 0) − Σ_j J_jᵀ f_j. With the
+    ``LOCAL`` Jacobians gathered it is one product, Σ_j J_local,jᵀ f_j."""
+    if kin.jacobian_local is not None:
+        jac = kin.jacobian_local[k, slots]
+        return fext_N.reshape(-1) @ jac.reshape(-1, jac.shape[-1])
+    rot, origin = kin.rotation[k, slots], kin.origin_world[k, slots]
+    local = np.stack((fext_N[:, :3], fext_N[:, 3:]), axis=-1)  # (s, 3, 2): f, n
+    world = rot @ local
+    force = world[..., 0]
+    wrench_world = np.concatenate((force, world[..., 1] + cross_last(origin, force)), axis=1)  # (s, 6)
+    return ((wrench_world @ kin.jacobian_world[k]) * kin.mask[slots]).sum(axis=0)

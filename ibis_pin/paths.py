@@ -166,6 +166,45 @@ def attachment_geometry_from_kinematics(
     return _geometry_from_joints(table, kin.rotation[:, slots], pos, kin.jacobian_at(slots, pos), v)
 
 
+def attachment_geometry_at(
+    table: AttachmentTable, kin: JointKinematics, v: np.ndarray | None = None, k: int = 0
+) -> MuscleGeometry:
+    """Straight-line muscle geometry at configuration ``k`` of joint kinematics ``kin``
+    already gathered (which must hold ``table.joints``; e.g. shared with the aerodynamics of
+    the same state), ``v`` (n_v,) [m/s, rad/s] or None: :func:`attachment_geometry` without
+    its Pinocchio pass, the arrays without the leading axis (the forward simulation's hot
+    loop; the inputs are the caller's, unchecked).
+
+    With the world-frame Jacobian J = ``data.J`` (the velocity of the body point at the world
+    origin, :mod:`ibis_pin.joint_kinematics`), an attachment at world point p has
+    uᵀ J_p = [u; p × u]ᵀ J on the DOFs supporting its joint, so
+    ∂l/∂q = mask_o ∘ ([u; p_o × u]ᵀ J) − mask_i ∘ ([u; p_i × u]ᵀ J) (SPEC §5).
+    """
+    slots = kin.slots(table.joints)[table.both_slots]  # origins then insertions, (2m,)
+    r = (kin.rotation[k, slots] @ table.both_local[:, :, None])[:, :, 0]  # attachment − its joint origin
+    p = kin.origin_world[k, slots] + r
+    m = table.origin_slot.size
+    p_o, p_i = p[:m], p[m:]
+    d = p_o - p_i
+    lengths = np.sqrt((d * d).sum(axis=-1))
+    if lengths.min(initial=np.inf) <= 0.0:
+        bad = int(np.argmin(lengths))
+        raise ParameterError("q", f"muscle {bad} has zero length: origin and insertion coincide")
+    u = d / lengths[:, None]
+    u2 = np.concatenate((u, u))
+    wj = (np.concatenate((u2, _cross_rows(p, u2)), axis=1) @ kin.jacobian_world[k]) * kin.mask[slots]  # (2m, nv)
+    dl_dq = wj[:m] - wj[m:]
+    velocities = dl_dq @ v if v is not None else np.zeros(m)
+    return MuscleGeometry(
+        lengths=lengths,
+        velocities=velocities,
+        moment_arms=-dl_dq.T,
+        directions=u,
+        origins_world=p_o,
+        insertions_world=p_i,
+    )
+
+
 def _geometry_from_joints(
     table: AttachmentTable, rot: np.ndarray, pos: np.ndarray, jac: np.ndarray, v: np.ndarray | None
 ) -> MuscleGeometry:

@@ -1,12 +1,16 @@
-"""The per-step kernels of the forward simulation (issue 7 §5 speed work) against the muscle
-and dynamics functions they fuse: same numbers, to round-off."""
+"""The per-step kernels of the forward simulation (issue 7 §5 speed work) against the muscle,
+path, aerodynamic and dynamics functions they fuse or share a kinematics pass with: same
+numbers, to round-off."""
 
 from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+import pytest
 
+from ibis_pin.aero.blade_element import BladeElementModel
 from ibis_pin.forward import FIBRE_JACOBIAN_STEP, ForwardDynamics, ForwardSetup
+from ibis_pin.joint_kinematics import external_generalized_force, joint_kinematics, support_mask
 from ibis_pin.muscle.curves import (
     buffer_elastic,
     force_length,
@@ -16,6 +20,7 @@ from ibis_pin.muscle.curves import (
     time_scale,
 )
 from ibis_pin.muscle.mtu import contraction_norm, pennation_cosine
+from ibis_pin.paths import attachment_geometry, attachment_geometry_at
 
 
 def test_muscle_kernel_matches_muscle_functions(bird):
@@ -82,3 +87,88 @@ def test_cmc_required_torques_match_rnea(bird, trimmed_15):
         ref += cols @ np.linalg.solve(cols[f], -ref[f])
         np.testing.assert_allclose(tau[:, k], ref[dyn.idx_wing], rtol=1e-10, atol=1e-10)
         np.testing.assert_allclose(ctrl.required_torques(state, acc[:, k]), tau[:, k], rtol=1e-13, atol=1e-13)
+
+
+def _rel_close(actual, expected, rtol: float = 1e-12) -> None:
+    """|actual − expected| ≤ rtol · max|expected| (relative to the quantity's scale)."""
+    expected = np.asarray(expected, dtype=float)
+    scale = max(float(np.abs(expected).max(initial=0.0)), 1e-300)
+    np.testing.assert_allclose(actual, expected, rtol=0.0, atol=rtol * scale)
+
+
+@pytest.mark.parametrize(
+    "setup",
+    [
+        ForwardSetup(),
+        ForwardSetup(aerodynamics=False),
+        ForwardSetup(muscles=False),
+        ForwardSetup(muscles=False, aerodynamics=False),
+        ForwardSetup(free_dofs=("base_x", "base_z", "base_pitch"), wind_m_s=(1.0, 2.0, -3.0), body_drag=False),
+    ],
+    ids=["all", "no-aero", "no-muscles", "neither", "wind-pitch"],
+)
+def test_shared_kinematics_evaluation_matches_separate_passes(bird, setup):
+    # One evaluation gathers the seven joints once (muscle paths and aero read the same pass)
+    # and adds the aero loads as Σ Jᵀ f: against the separate route of attachment_geometry,
+    # BladeElementModel.evaluate and pin.rnea with the aero fext. Same equations in another
+    # order: equal to 1e-12 relative (observed ≲ 1e-14).
+    dyn = ForwardDynamics(bird, setup)
+    rng = np.random.default_rng(11)
+    data = dyn.model.createData()
+    zero = np.zeros(bird.nv)
+    unlocked = np.isin(np.arange(bird.nv), dyn.idx_u)
+    for _ in range(10):
+        q = bird.neutral().astype(float) + rng.uniform(-0.6, 0.6, bird.nq)
+        v = np.where(unlocked, rng.normal(0.0, 3.0, bird.nv), 0.0)
+        v[bird.v_index["base_x"]] += 15.0  # ~15 m/s forward flight
+        y = dyn.initial_state(q, v, rng.uniform(0.0, 1.0, dyn.m))
+        ev = dyn.evaluate(0.0, y)
+        if setup.muscles:
+            geo = attachment_geometry(dyn.model, data, bird.muscles.attachments, ev.q, ev.v)
+            _rel_close(ev.l_mtu, geo.lengths)
+            _rel_close(ev.v_mtu, geo.velocities)
+            _rel_close(ev.moment_arms, geo.moment_arms)
+            force = dyn._muscle_forces(geo.lengths, geo.velocities, ev.activation, ev.fibre_state)[0]
+            _rel_close(ev.force, force)
+            _rel_close(ev.tau_muscle, geo.moment_arms @ force)
+        if setup.aerodynamics:
+            loads = dyn.aero.evaluate(ev.q, ev.v, dyn.wind)
+            for name in ("force_N", "moment_N_m", "power_W", "wing_force_N", "body_drag_N", "alpha_rad", "fext_N"):
+                _rel_close(getattr(ev.loads, name), getattr(loads, name))
+            bias = pin.rnea(dyn.model, data, ev.q, ev.v, zero, loads.fext)
+        else:
+            assert ev.loads is None
+            bias = pin.rnea(dyn.model, data, ev.q, ev.v, zero)
+        _rel_close(ev.bias, bias)
+        np.testing.assert_array_equal(ev.mass_matrix[np.triu_indices(bird.nv)],
+                                      pin.crba(dyn.model, data, ev.q)[np.triu_indices(bird.nv)])
+
+
+def test_single_frame_kernels_match_batch_and_pinocchio(bird):
+    # Both single-frame routes of the shared pass (LOCAL Jacobians, world Jacobian) against
+    # BladeElementModel.evaluate, attachment_geometry and rnea(fext) − rnea(0) = −Σ Jᵀ f.
+    aero = BladeElementModel(bird)
+    table = bird.muscles.attachments
+    joints = tuple(dict.fromkeys(list(table.joint_list) + list(aero.kinematic_joints)))
+    mask = support_mask(bird.model, list(joints))
+    rng = np.random.default_rng(4)
+    data = bird.model.createData()
+    zero = np.zeros(bird.nv)
+    for _ in range(5):
+        q = bird.neutral().astype(float) + rng.uniform(-0.6, 0.6, bird.nq)
+        v = rng.normal(0.0, 3.0, bird.nv)
+        wind = rng.normal(0.0, 2.0, 3)
+        ref = aero.evaluate(q, v, wind)
+        geo = attachment_geometry(bird.model, data, table, q, v)
+        tau_ext = pin.rnea(bird.model, data, q, v, zero) - pin.rnea(bird.model, data, q, v, zero, ref.fext)
+        for local in (True, False):
+            kin = joint_kinematics(bird.model, data, joints, q, mask, local_jacobians=local)
+            loads = aero.loads_from_kinematics(kin, v, wind)
+            for name in ("force_N", "moment_N_m", "power_W", "points_m", "air_velocity_m_s", "fext_N"):
+                _rel_close(getattr(loads, name), getattr(ref, name))
+            _rel_close(np.array([f.vector for f in loads.fext]), np.array([f.vector for f in ref.fext]))
+            slots = kin.slots(loads.fext_joint_ids)
+            _rel_close(external_generalized_force(kin, slots, loads.fext_N), tau_ext)
+            shared = attachment_geometry_at(table, kin, v)
+            for name in ("lengths", "velocities", "moment_arms", "origins_world", "insertions_world"):
+                _rel_close(getattr(shared, name), getattr(geo, name))

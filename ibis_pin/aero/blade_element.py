@@ -29,6 +29,7 @@ over (instants × strips), returning :class:`AeroLoadsBatch`.
 from __future__ import annotations
 
 import copy
+import functools
 import math
 from dataclasses import dataclass
 
@@ -130,7 +131,12 @@ class AeroLoads:
     Totals: ``wing_force_N`` (both wings), ``wing_force_right_N``, ``wing_force_left_N``,
     ``body_drag_N`` [N]; ``force_N`` = wings + body [N]; ``moment_N_m`` about the body CoG
     [N m]; ``power_W`` = Σ F·v, the power of the aerodynamic forces on the bird [W] (negative
-    when the bird does work on the air). ``fext``: one ``pin.Force`` per joint in its frame.
+    when the bird does work on the air).
+
+    External forces on the skeleton: ``fext_joint_ids`` the Pinocchio joints that carry a
+    load and ``fext_N`` (len(fext_joint_ids) × 6) their spatial forces (force [N], moment
+    [N m] about the joint origin) in the joint's frame; :attr:`fext` the same as Pinocchio
+    ``fext`` (one ``pin.Force`` per joint in its frame, built on first access).
     """
 
     points_m: np.ndarray
@@ -148,7 +154,30 @@ class AeroLoads:
     body_drag_N: np.ndarray
     moment_N_m: np.ndarray
     power_W: float
-    fext: pin.StdVec_Force
+    fext_joint_ids: tuple[int, ...]
+    fext_N: np.ndarray
+    n_joints: int
+
+    @functools.cached_property
+    def fext(self) -> pin.StdVec_Force:
+        """Pinocchio ``fext``: one spatial force per joint (n_joints), in its frame."""
+        return _fext_vector(self.n_joints, self.fext_joint_ids, self.fext_N)
+
+
+@functools.lru_cache(maxsize=8)
+def _zero_fext(n_joints: int) -> pin.StdVec_Force:
+    """A Pinocchio ``fext`` of ``n_joints`` zero forces (copied, never modified)."""
+    fext = pin.StdVec_Force()
+    fext.extend([pin.Force.Zero() for _ in range(n_joints)])
+    return fext
+
+
+def _fext_vector(n_joints: int, joint_ids, fext_N: np.ndarray) -> pin.StdVec_Force:
+    """Pinocchio ``fext`` with the spatial forces ``fext_N`` (k × 6) on ``joint_ids`` (k,)."""
+    fext = copy.copy(_zero_fext(n_joints))
+    for j, w in zip(joint_ids, fext_N, strict=True):
+        fext[j] = pin.Force(w)
+    return fext
 
 
 @dataclass(frozen=True)
@@ -188,11 +217,7 @@ class AeroLoadsBatch:
 
     def fext(self, k: int) -> pin.StdVec_Force:
         """Pinocchio ``fext`` of instant ``k`` (one spatial force per joint, in its frame)."""
-        fext = pin.StdVec_Force()
-        fext.extend([pin.Force.Zero() for _ in range(self.n_joints)])
-        for j, w in zip(self.fext_joint_ids, self.fext_N[k], strict=True):
-            fext[j] = pin.Force(w)
-        return fext
+        return _fext_vector(self.n_joints, self.fext_joint_ids, self.fext_N[k])
 
 
 class BladeElementModel:
@@ -289,7 +314,55 @@ class BladeElementModel:
         rot = np.array([pl.rotation for pl in frames])  # (6, 3, 3) segment → earth
         origin = np.array([pl.translation for pl in frames])
         vel_local = np.array([pin.getFrameVelocity(model, data, fid, pin.LOCAL).vector for fid in self._frame_ids])
+        body = oMf[self.body_frame_id]
+        v_body = pin.getFrameVelocity(model, data, self.body_frame_id, pin.LOCAL_WORLD_ALIGNED).linear
+        return self._loads_from_frames(rot, origin, vel_local, body.rotation, body.translation, v_body, wind_m_s)
 
+    def loads_from_kinematics(
+        self, kin: JointKinematics, v: np.ndarray, wind_m_s: np.ndarray | None = None, k: int = 0
+    ) -> AeroLoads:
+        """:meth:`evaluate` at configuration ``k`` of joint kinematics ``kin`` already gathered
+        (which must hold :attr:`kinematic_joints`; e.g. shared with the muscle paths of the
+        same state) and rates ``v`` (n_v,) [m/s, rad/s]: no Pinocchio call. Frame velocities
+        (``LOCAL``): J_local v when ``kin`` holds the ``LOCAL`` Jacobians and the frames sit on
+        their joints' origins, else as :meth:`loads_batch`: (v_0, ω) = J_world (mask ∘ v),
+        origin velocity v_0 + ω × p, both rotated into the frame."""
+        slots = kin.slots(self._frame_joints)
+        rot_joint, origin = kin.rotation[k, slots], kin.origin_world[k, slots]  # (7, 3, 3), (7, 3)
+        n_seg = len(self._frame_ids)
+        if self._frames_on_joint_origins and kin.jacobian_local is not None:
+            vel = kin.jacobian_local[k, slots] @ v  # (7, 6) LOCAL (v, ω) of each frame = its joint's
+            v_body = rot_joint[n_seg] @ vel[n_seg, :3]  # LOCAL_WORLD_ALIGNED linear velocity
+            return self._loads_from_frames(
+                rot_joint[:n_seg], origin[:n_seg], vel[:n_seg], rot_joint[n_seg], origin[n_seg], v_body, wind_m_s
+            )
+        if self._frames_on_joint_origins:
+            rot = rot_joint
+        else:
+            rot = rot_joint @ self._frame_rot_in_joint  # frame → earth
+            origin = origin + (rot_joint @ self._frame_pos_in_joint[:, :, None])[..., 0]
+        vel_world = (kin.mask[slots] * np.asarray(v, dtype=float)) @ kin.jacobian_world[k].T  # (7, 6): (v_0, ω)
+        omega = vel_world[:, 3:]
+        v_origin = vel_world[:, :3] + cross_rows(omega, origin)  # v_p = v_0 + ω × p
+        local = rot[:n_seg].swapaxes(-1, -2) @ np.stack((v_origin[:n_seg], omega[:n_seg]), axis=-1)  # (6, 3, 2)
+        vel_local = local.swapaxes(-1, -2).reshape(n_seg, 6)
+        return self._loads_from_frames(
+            rot[:n_seg], origin[:n_seg], vel_local, rot[n_seg], origin[n_seg], v_origin[n_seg], wind_m_s
+        )
+
+    def _loads_from_frames(
+        self,
+        rot: np.ndarray,
+        origin: np.ndarray,
+        vel_local: np.ndarray,
+        rot_body: np.ndarray,
+        p_body: np.ndarray,
+        v_body: np.ndarray,
+        wind_m_s: np.ndarray | None,
+    ) -> AeroLoads:
+        """The strip math of :meth:`evaluate` from the segment frames' rotations R_segment_to_world
+        (6 × 3 × 3), origins [m] (6 × 3) and ``LOCAL`` spatial velocities (v, ω) (6 × 6)
+        [m/s, rad/s], and the body frame's rotation, origin [m] and world velocity [m/s]."""
         # chord-plane air velocity u = (u_x, u_z) relative to each strip, segment frames
         v_strip = self._vel_map @ vel_local.ravel()  # (v_x − ω_z y, v_z + ω_x y) per strip
         if wind_m_s is None:
@@ -322,9 +395,6 @@ class BladeElementModel:
         force = lift + drag
         points = origin[self._seg] + rot_s[:, :, 1] * self._y[:, None]
 
-        body = oMf[self.body_frame_id]
-        p_body = body.translation
-        v_body = pin.getFrameVelocity(model, data, self.body_frame_id, pin.LOCAL_WORLD_ALIGNED).linear
         if self.include_body_drag:
             v_rel = v_body - wind
             d_body = -self._body_drag_factor * math.sqrt(float(v_rel @ v_rel)) * v_rel  # §3.1.2
@@ -338,7 +408,7 @@ class BladeElementModel:
         rf = (points - p_body).T @ force
         moment = np.array((rf[1, 2] - rf[2, 1], rf[2, 0] - rf[0, 2], rf[0, 1] - rf[1, 0]))
 
-        fext = self._fext_from_strips(f_xz, body.rotation.T @ d_body)
+        fext = self._joint_wrenches(self._wrench_map @ f_xz.ravel(), rot_body.T @ d_body)
         return AeroLoads(
             points_m=points,
             air_velocity_m_s=u_perp,
@@ -355,7 +425,9 @@ class BladeElementModel:
             body_drag_N=d_body,
             moment_N_m=moment,
             power_W=power,
-            fext=fext,
+            fext_joint_ids=self.kinematic_joints,
+            fext_N=fext,
+            n_joints=self.model.njoints,
         )
 
     def _precompute_batch_maps(self) -> None:
@@ -369,6 +441,7 @@ class BladeElementModel:
         self._frame_pos_in_joint = np.array([pl.translation for pl in placements])
         frame_joints = self._joint_ids + [self.body_joint_id]
         self.kinematic_joints = tuple(dict.fromkeys(frame_joints))
+        self._frame_joints = frame_joints
         self._frames_on_joint_origins = all(pl.isIdentity() for pl in placements)
         self._frame_to_load_joint = (
             None
@@ -488,17 +561,20 @@ class BladeElementModel:
             n_joints=self.model.njoints,
         )
 
-    def _fext_from_strips(self, f_xz: np.ndarray, d_body_local: np.ndarray):
-        """:meth:`_fext` from the stacked chord-plane strip forces (2 × n), by one product
-        with the constant segment-wrench map."""
-        wrench = (self._wrench_map @ f_xz.ravel()).reshape(-1, 6)
-        if not self._simple_fext:
-            return self._fext_from_wrenches(wrench, d_body_local)
-        fext = copy.copy(self._fext_template)
-        for j, w in zip(self._joint_ids, wrench, strict=True):
-            fext[j] = pin.Force(w)
-        fext[self.body_joint_id] = pin.Force(d_body_local, np.zeros(3))
-        return fext
+    def _joint_wrenches(self, segment_wrench: np.ndarray, d_body_local: np.ndarray) -> np.ndarray:
+        """Spatial forces on :attr:`kinematic_joints` (k × 6, joint frames, about the joint
+        origins) from the segment wrenches (36,) (segment frames, about their origins) and the
+        body drag (3,) in the body frame: the single-instant wrench step of :meth:`loads_batch`."""
+        wrench = np.empty((len(self._frame_joints), 6))
+        wrench[:-1] = segment_wrench.reshape(-1, 6)
+        wrench[-1, :3], wrench[-1, 3:] = d_body_local, 0.0
+        if not self._frames_on_joint_origins:
+            f_joint = (self._frame_rot_in_joint @ wrench[:, :3, None])[..., 0]
+            m_joint = (self._frame_rot_in_joint @ wrench[:, 3:, None])[..., 0] + cross_rows(
+                self._frame_pos_in_joint, f_joint
+            )
+            wrench = np.concatenate((f_joint, m_joint), axis=-1)
+        return wrench if self._frame_to_load_joint is None else self._frame_to_load_joint @ wrench
 
     def _fext(self, fx: np.ndarray, fz: np.ndarray, y: np.ndarray, d_body_local: np.ndarray):
         """Strip and body forces as one spatial force per joint, in the joint's frame.
