@@ -107,8 +107,6 @@ def test_from_bird_muscle_set():
     # SPEC §9: bird.muscles holds the 20 calibrated MTUs of both wings (PT_R ... ECU_L)
     import ibis_pin
 
-    if not hasattr(ibis_pin, "load_bird"):
-        pytest.skip("ibis_pin.load_bird not available yet")
     bird = ibis_pin.load_bird()
     mtu = MTUParameters.from_muscle_set(bird.muscles, bird.params.muscle_model)
     assert mtu.size == 20 and mtu.names[0] == "PT_R"
