@@ -56,17 +56,27 @@ class QPWeights:
         return np.full(n, self.reserve_weight / self.reserve_reference_N_m**2)
 
 
-def check_frame(moment_arms: np.ndarray, f_active: np.ndarray, f_passive: np.ndarray, tau: np.ndarray) -> None:
-    """Raise :class:`ParameterError` unless the frame's arrays have matching shapes and are finite."""
-    n, m = moment_arms.shape
-    for name, arr, shape in (("f_active", f_active, (m,)), ("f_passive", f_passive, (m,)), ("tau", tau, (n,))):
-        if arr.shape != shape:
-            raise ParameterError(name, f"must have shape {shape}, got {arr.shape}")
+def _check_values(moment_arms, f_active, f_passive, tau) -> None:
     for name, arr in (("moment_arms", moment_arms), ("f_active", f_active), ("f_passive", f_passive), ("tau", tau)):
         if not np.all(np.isfinite(arr)):
             raise ParameterError(name, "contains NaN or infinite values")
     if np.any(f_active < 0.0):
         raise ParameterError("f_active", "active force capacity must be >= 0")
+
+
+def _check_shapes(shapes: dict, f_active, f_passive, tau) -> None:
+    for name, arr in (("f_active", f_active), ("f_passive", f_passive), ("tau", tau)):
+        if arr.shape != shapes[name]:
+            raise ParameterError(name, f"must have shape {shapes[name]}, got {arr.shape}")
+
+
+def check_frame(moment_arms: np.ndarray, f_active: np.ndarray, f_passive: np.ndarray, tau: np.ndarray) -> None:
+    """Raise :class:`ParameterError` unless the frame's arrays have matching shapes and are finite."""
+    if np.ndim(moment_arms) != 2:
+        raise ParameterError("moment_arms", f"must have shape (n, m), got {np.shape(moment_arms)}")
+    n, m = moment_arms.shape
+    _check_shapes({"f_active": (m,), "f_passive": (m,), "tau": (n,)}, f_active, f_passive, tau)
+    _check_values(moment_arms, f_active, f_passive, tau)
 
 
 def check_frames(moment_arms: np.ndarray, f_active: np.ndarray, f_passive: np.ndarray, tau: np.ndarray) -> None:
@@ -74,14 +84,8 @@ def check_frames(moment_arms: np.ndarray, f_active: np.ndarray, f_passive: np.nd
     if moment_arms.ndim != 3:
         raise ParameterError("moment_arms", f"must have shape (k, n, m), got {moment_arms.shape}")
     k, n, m = moment_arms.shape
-    for name, arr, shape in (("f_active", f_active, (k, m)), ("f_passive", f_passive, (k, m)), ("tau", tau, (k, n))):
-        if arr.shape != shape:
-            raise ParameterError(name, f"must have shape {shape}, got {arr.shape}")
-    for name, arr in (("moment_arms", moment_arms), ("f_active", f_active), ("f_passive", f_passive), ("tau", tau)):
-        if not np.all(np.isfinite(arr)):
-            raise ParameterError(name, "contains NaN or infinite values")
-    if np.any(f_active < 0.0):
-        raise ParameterError("f_active", "active force capacity must be >= 0")
+    _check_shapes({"f_active": (k, m), "f_passive": (k, m), "tau": (k, n)}, f_active, f_passive, tau)
+    _check_values(moment_arms, f_active, f_passive, tau)
 
 
 class WingQP:
