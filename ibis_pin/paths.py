@@ -184,14 +184,7 @@ def attachment_geometry_at(
     r = (kin.rotation[k, slots] @ table.both_local[:, :, None])[:, :, 0]  # attachment − its joint origin
     p = kin.origin_world[k, slots] + r
     m = table.origin_slot.size
-    p_o, p_i = p[:m], p[m:]
-    d = p_o - p_i
-    lengths = np.sqrt((d * d).sum(axis=-1))
-    if lengths.min(initial=np.inf) <= 0.0:
-        bad = int(np.argmin(lengths))
-        raise ParameterError("q", f"muscle {bad} has zero length: origin and insertion coincide")
-    u = d / lengths[:, None]
-    u2 = np.concatenate((u, u))
+    p_o, p_i, lengths, u, u2 = _straight_lines(p, m)
     wj = (np.concatenate((u2, _cross_rows(p, u2)), axis=1) @ kin.jacobian_world[k]) * kin.mask[slots]  # (2m, nv)
     dl_dq = wj[:m] - wj[m:]
     velocities = dl_dq @ v if v is not None else np.zeros(m)
@@ -276,14 +269,7 @@ def attachment_geometry(
     r = (rot[slots] @ table.both_local[:, :, None])[:, :, 0]  # attachment − its joint origin
     p = pos[slots] + r
     m = table.origin_slot.size
-    p_o, p_i = p[:m], p[m:]
-    d = p_o - p_i
-    lengths = np.sqrt((d * d).sum(axis=-1))
-    if lengths.min(initial=np.inf) <= 0.0:
-        bad = int(np.argmin(lengths))
-        raise ParameterError("q", f"muscle {bad} has zero length: origin and insertion coincide")
-    u = d / lengths[:, None]
-    u2 = np.concatenate((u, u))
+    p_o, p_i, lengths, u, u2 = _straight_lines(p, m)
     # [u; r × u] of origins and insertions (2m, 6), see attachment_geometry_batch
     w = np.concatenate((u2, _cross_rows(r, u2)), axis=1)
     wj = (w[:, None, :] @ jac[slots])[:, 0, :]  # (2m, nv)
@@ -316,3 +302,16 @@ def muscle_geometry(bird: Bird, q: np.ndarray, v: np.ndarray | None = None) -> M
     if np.ndim(q) == 2:
         return attachment_geometry_batch(bird.model, bird.data, bird.muscles.attachments, q, v)
     return attachment_geometry(bird.model, bird.data, bird.muscles.attachments, q, v)
+
+
+def _straight_lines(p: np.ndarray, m: int) -> tuple[np.ndarray, ...]:
+    """Origins p[:m] and insertions p[m:] (2m × 3) [m] → p_o, p_i, lengths l (m,), unit vectors
+    u insertion→origin (m × 3) and u repeated for origins then insertions (2m × 3)."""
+    p_o, p_i = p[:m], p[m:]
+    d = p_o - p_i
+    lengths = np.sqrt((d * d).sum(axis=-1))
+    if lengths.min(initial=np.inf) <= 0.0:
+        bad = int(np.argmin(lengths))
+        raise ParameterError("q", f"muscle {bad} has zero length: origin and insertion coincide")
+    u = d / lengths[:, None]
+    return p_o, p_i, lengths, u, np.concatenate((u, u))
