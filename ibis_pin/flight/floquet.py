@@ -23,7 +23,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ibis_pin.exceptions import ParameterError, SolverError
 
@@ -230,6 +229,7 @@ def ode_flow(
     atol: float = 1e-12,
 ) -> Callable[[np.ndarray], np.ndarray]:
     """The one-period flow map y0 ↦ y(t0 + T) of ẏ = ``rhs``(t, y) with ``solve_ivp``."""
+    from scipy.integrate import solve_ivp  # not at import: start-up time of ibis-pin flight (issue 15)
 
     def flow(y0: np.ndarray) -> np.ndarray:
         sol = solve_ivp(rhs, (t0, t0 + period_s), y0, method=method, rtol=rtol, atol=atol)

@@ -33,7 +33,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-from scipy.integrate import solve_ivp
 
 from ibis_pin.aero import aero_model
 from ibis_pin.aero.loads import AeroLoads, AeroLoadsBatch
@@ -373,6 +372,7 @@ class HybridDynamics:
 
     def integrate(self, y0: np.ndarray, t_end: float, t_eval: np.ndarray | None = None):
         """Integrate from t = 0 to ``t_end`` [s]; returns the ``solve_ivp`` solution."""
+        from scipy.integrate import solve_ivp  # not at import: start-up time of ibis-pin flight (issue 15)
         s = self.setup
         sol = solve_ivp(self.rhs, (0.0, float(t_end)), y0, method=s.method, rtol=s.rtol, atol=s.atol, t_eval=t_eval)
         if not sol.success:

@@ -59,7 +59,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.optimize import minimize
 
 from ibis_pin.exceptions import ParameterError, SolverError, TrimError
 from ibis_pin.flight.orbit_problem import (
@@ -383,6 +382,8 @@ class _SlsqpRun:
             self.constraints.append({"type": "ineq", "fun": lambda x: g_rhs - g_rows @ x, "jac": lambda x: -g_rows})
 
     def __call__(self, x0: np.ndarray, box, restart: bool = False):
+        from scipy.optimize import minimize  # not at import: start-up time of ibis-pin flight (issue 15)
+
         problem, p_ref = self.problem, self.p_ref
         self.runs += 1
         self.history = []  # best merit of the run's feasible iterates, after each [W]

@@ -5,12 +5,13 @@ The trim (:mod:`ibis_pin.flight.trim`) integrates its last wingbeat from the tri
 Runge–Kutta integration over [0, n T] takes the very steps of the one over [0, T] as long as
 no step of the latter was cut short at T (a step is cut only when its first trial would pass
 the end; a rejected trial only shrinks). :func:`integrate` is ``solve_ivp``'s loop
-(``scipy.integrate``, same solver class, same calls, same ``t_eval`` sampling) written out so
-that it can keep those steps: their dense outputs, and the solver state at the end of the
-last one, (t_k, y_k) and the step size h proposed there. Resuming is then a new solver at
-(t_k, y_k) with ``first_step = h``: the steps that follow are those of the uninterrupted
-integration, bit for bit (the right-hand side is a function of (t, y); the new solver
-evaluates it once more at t_k, which the evaluation count leaves out).
+(``scipy.integrate``; the same solver, scipy's class as :mod:`ibis_pin.flight.runge_kutta`
+writes it, the same calls, the same ``t_eval`` sampling) written out so that it can keep
+those steps: their dense outputs, and the solver state at the end of the last one, (t_k, y_k)
+and the step size h proposed there. Resuming is then a new solver at (t_k, y_k) with
+``first_step = h``: the steps that follow are those of the uninterrupted integration, bit for
+bit (the right-hand side is a function of (t, y); the new solver evaluates it once more at
+t_k, which the evaluation count leaves out).
 
 An integration to the recorded end itself (``ibis-pin flight --cycles 1`` after the trim, a sweep
 point) is replayed from all the recorded steps. Explicit methods whose dense output needs no
@@ -24,9 +25,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import RK23, RK45, solve_ivp
 
 from ibis_pin.exceptions import SolverError
+from ibis_pin.flight.runge_kutta import RK23, RK45
 
 #: Methods whose steps can be kept and resumed (explicit, dense output from the stages).
 RESUMABLE = {"RK45": RK45, "RK23": RK23}
@@ -37,7 +38,7 @@ class RecordedSteps:
     """The steps of an integration from ``t0`` = 0 that an integration to a later end takes too.
 
     :param y0: initial state (the system's units).
-    :param dense: the steps' dense outputs (scipy ``DenseOutput``), in order.
+    :param dense: the steps' dense outputs (:class:`ibis_pin.flight.runge_kutta.DenseOutput`), in order.
     :param t: end of the last kept step [s]; ``y`` the state there; ``h`` the step size [s]
         the solver proposed there.
     :param nfev: right-hand side evaluations up to ``t``.
@@ -86,6 +87,8 @@ def integrate(
     """
     t_end = float(t_end)
     if method not in RESUMABLE:
+        from scipy.integrate import solve_ivp  # not at import: start-up time of ibis-pin flight (issue 15)
+
         sol = solve_ivp(fun, (0.0, t_end), y0, method=method, rtol=rtol, atol=atol, t_eval=t_eval)
         if not sol.success:
             raise SolverError(f"flight integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")

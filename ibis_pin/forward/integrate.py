@@ -40,7 +40,6 @@ import time
 from collections.abc import Callable
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ibis_pin.aero import kernels as aero_kernels
 from ibis_pin.exceptions import ParameterError, SolverError
@@ -353,6 +352,8 @@ def _fixed_step_interval(dynamics: ForwardDynamics, period: float) -> Callable:
 
 def _adaptive_interval(dynamics: ForwardDynamics, rec, ev, y, t, period, s, r):
     """One control interval of an error-controlled ``solve_ivp`` method (the start recorded)."""
+    from scipy.integrate import solve_ivp  # not at import: start-up time of ibis-pin flight (issue 15)
+
     setup = dynamics.setup
     if r.ndim == 2:
         raise ParameterError(

@@ -24,7 +24,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize
 
 from ibis_pin.exceptions import ParameterError
 from ibis_pin.inverse.pipeline import static_optimization
@@ -192,6 +191,8 @@ def calibrate(
     :param max_evaluations: bound on the objective evaluations of the Powell search.
     :raises ParameterError: no free parameter, no motion, or a parameter set that does not load.
     """
+    from scipy.optimize import minimize  # not at import: start-up time of ibis-pin flight (issue 15)
+
     if not free or not motions:
         raise ParameterError("free" if not free else "motions", "calibration needs at least one")
     started = time.perf_counter()

@@ -18,7 +18,6 @@ objective with SLSQP frame by frame, warm-started from the QP's answer. It is fo
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import minimize
 
 from ibis_pin.exceptions import ParameterError
 from ibis_pin.inverse.pipeline import InverseResult
@@ -44,6 +43,8 @@ def solve_frame(R, f_act, f_pas, tau, a0, r0, objective, weights: QPWeights, a_m
     :param R: moment arms (n × m) [m]; ``f_act``, ``f_pas`` (m,) [N]; ``tau`` (n,) [N m];
         ``a0``, ``r0`` the start (a feasible point, e.g. the QP's answer).
     """
+    from scipy.optimize import minimize  # not at import: start-up time of ibis-pin flight (issue 15)
+
     n, m = R.shape
     r_ref = weights.reserve_reference_N_m
     v = np.asarray(volumes) / np.mean(volumes) if objective == "volume_a2" else np.ones(m)

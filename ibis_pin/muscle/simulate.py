@@ -13,7 +13,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.integrate import solve_ivp
 from scipy.sparse import csr_matrix
 
 from ibis_pin.exceptions import ParameterError, SolverError
@@ -226,6 +225,8 @@ def _rhs_factory(mtu: MTUParameters, model, length, stimulation, law: Activation
 def _integrate_segments(rhs_factory, y, segments, t_eval, options) -> tuple[np.ndarray, np.ndarray, int]:
     """``solve_ivp`` segment after segment (restarting at the protocol's breakpoints); the
     samples at ``t_eval`` (n,), the states there (n × 7m) and the evaluation count."""
+    from scipy.integrate import solve_ivp  # not at import: start-up time of ibis-pin flight (issue 15)
+
     times, states, nfev = [], [], 0
     for k, (ta, tb) in enumerate(segments):
         last = k == len(segments) - 1

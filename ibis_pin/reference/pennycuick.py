@@ -57,7 +57,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from ibis_pin.exceptions import ParameterError
 from ibis_pin.model.morphology import body_flat_plate_area
@@ -235,6 +234,8 @@ def maximum_range_speed(bird: PennycuickBird) -> float:
     is −(4/3)a − P_pro V_mp < 0) and max((P_pro/c)^{1/3}, (2a/c)^{1/4}) (where it is ≥ 0).
     Without profile power V_mr = 3^{1/4} V_mp (Pennycuick's 1.32 ratio).
     """
+    from scipy.optimize import brentq  # not at import: start-up time of ibis-pin flight (issue 15)
+
     a, c, p_pro = _induced_coefficient(bird), _parasite_coefficient(bird), profile_power(bird)
 
     def tangent(v: float) -> float:

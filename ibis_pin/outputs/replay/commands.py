@@ -10,7 +10,6 @@ from typing import Any
 
 import numpy as np
 import umsgpack
-from scipy.spatial.transform import Rotation
 
 #: Rotation by π about x: earth (x forward, y right, z down) → viewer (x forward, z up).
 EARTH_TO_VIEWER = np.diag([1.0, -1.0, -1.0])
@@ -19,11 +18,50 @@ _CAMERA_LOCAL_TO_VIEWER = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0
 
 
 
+def quaternion_of_matrix(rotations: np.ndarray) -> np.ndarray:
+    """Unit quaternions (k, 4) (x, y, z, w) of rotation matrices (k, 3, 3) (orthonormal to
+    round-off, as Pinocchio's), by the largest of (R₀₀, R₁₁, R₂₂, tr R) (Shepperd's choice).
+
+    ``scipy.spatial.transform.Rotation.from_matrix(R).as_quat()`` bit for bit (the same
+    operations; scipy also orthonormalises matrices that are not orthonormal to 1e-12), written
+    out so that ``ibis-pin flight`` does not import ``scipy.spatial`` (start-up time, issue 15)."""
+    m = np.asarray(rotations, dtype=float)
+    trace = m[:, 0, 0] + m[:, 1, 1] + m[:, 2, 2]
+    choice = np.argmax(np.stack([m[:, 0, 0], m[:, 1, 1], m[:, 2, 2], trace], axis=-1), axis=-1)
+    quat = np.empty((m.shape[0], 4))
+    for i in range(3):  # the largest diagonal entry R_ii: q_i from it, the others from R_ij ± R_ji
+        j, k, rows = (i + 1) % 3, (i + 2) % 3, choice == i
+        r = m[rows]
+        quat[rows, i] = 1 - trace[rows] + 2 * r[:, i, i]
+        quat[rows, j] = r[:, j, i] + r[:, i, j]
+        quat[rows, k] = r[:, k, i] + r[:, i, k]
+        quat[rows, 3] = r[:, k, j] - r[:, j, k]
+    rows = choice == 3  # the trace largest: w from it
+    r = m[rows]
+    quat[rows] = np.stack([r[:, 2, 1] - r[:, 1, 2], r[:, 0, 2] - r[:, 2, 0], r[:, 1, 0] - r[:, 0, 1],
+                           1 + trace[rows]], axis=-1)
+    return quat / np.linalg.norm(quat, axis=-1, keepdims=True)
+
+
+def matrix_of_quaternion(quat_xyzw: np.ndarray) -> np.ndarray:
+    """Rotation matrices (…, 3, 3) of quaternions (…, 4) (x, y, z, w), normalised first:
+    ``Rotation.from_quat(q).as_matrix()`` bit for bit (see :func:`quaternion_of_matrix`)."""
+    q = np.asarray(quat_xyzw, dtype=float)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    x2, y2, z2, w2 = x * x, y * y, z * z, w * w
+    xy, zw, xz, yw, yz, xw = x * y, z * w, x * z, y * w, y * z, x * w
+    rows = [x2 - y2 - z2 + w2, 2 * (xy - zw), 2 * (xz + yw),
+            2 * (xy + zw), -x2 + y2 - z2 + w2, 2 * (yz - xw),
+            2 * (xz - yw), 2 * (yz + xw), -x2 - y2 + z2 + w2]
+    return np.stack(rows, axis=-1).reshape(*q.shape[:-1], 3, 3)
+
+
 def quaternions_xyzw(rotations: np.ndarray) -> np.ndarray:
     """Unit quaternions (…, 4) in three.js order (x, y, z, w) of rotation matrices (…, 3, 3),
     sign-continuous along the first axis (consecutive frames have a non-negative dot)."""
     shape = rotations.shape[:-2]
-    quat = Rotation.from_matrix(rotations.reshape(-1, 3, 3)).as_quat().reshape(*shape, 4)
+    quat = quaternion_of_matrix(rotations.reshape(-1, 3, 3)).reshape(*shape, 4)
     if quat.ndim >= 2 and quat.shape[0] > 1:
         flips = np.sign(np.einsum("t...i,t...i->t...", quat[1:], quat[:-1]))
         flips[flips == 0.0] = 1.0
@@ -125,7 +163,7 @@ def _set_property(path: str, key: str, value: Any) -> dict:
 
 def _matrix(position: np.ndarray, quat_xyzw: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:
     m = np.eye(4)
-    m[:3, :3] = Rotation.from_quat(quat_xyzw).as_matrix() * (1.0 if scale is None else np.asarray(scale))
+    m[:3, :3] = matrix_of_quaternion(quat_xyzw) * (1.0 if scale is None else np.asarray(scale))
     m[:3, 3] = position
     return m
 
