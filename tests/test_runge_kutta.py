@@ -63,8 +63,12 @@ def test_backwards_and_zero_length_integrations_are_scipys():
     # property: t_bound < t0 steps backwards; t_bound = t0 finishes in one step with a constant interpolant
     _lockstep("RK45", _van_der_pol, 3.0, [2.0, 0.0], 0.0, rtol=1e-6, atol=1e-8)
     ours = runge_kutta.RK45(_van_der_pol, 1.0, [2.0, 0.0], 1.0)
+    with pytest.raises(RuntimeError):  # scipy's error type (SolverError is one)
+        ours.dense_output()
     assert ours.step() is None and ours.status == "finished"
     np.testing.assert_array_equal(ours.dense_output()(np.array([1.0, 1.0])), [[2.0, 2.0], [0.0, 0.0]])
+    with pytest.raises(RuntimeError):
+        ours.step()
 
 
 def test_quarter_wingbeat_of_the_flight_is_scipys(bird):

@@ -25,7 +25,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ibis_pin.exceptions import ParameterError
+from ibis_pin.exceptions import ParameterError, SolverError
 
 #: Multiplies the step size factor that the asymptotic error behaviour predicts.
 SAFETY = 0.9
@@ -208,9 +208,11 @@ class RungeKutta:
     def step(self) -> str | None:
         """Take one accepted step (``status`` becomes ``"finished"`` at ``t_bound``, ``"failed"``
         when the step size falls below the spacing of floats at t); returns the failure message
-        or None."""
+        or None.
+
+        :raises SolverError: the solver has finished or failed (a RuntimeError, as scipy's)."""
         if self.status != "running":
-            raise RuntimeError("Attempt to step on a failed or finished solver.")
+            raise SolverError("Attempt to step on a failed or finished solver.")
         if self.n == 0 or self.t == self.t_bound:  # no equations or no interval
             self.t_old = self.t
             self.t = self.t_bound
@@ -240,6 +242,8 @@ class RungeKutta:
         return y_new, f_new
 
     def _step_impl(self) -> tuple[bool, str | None]:
+        """Trials from the proposed step size (bounded by ``max_step`` and 10 ulp of t, cut at
+        ``t_bound``) until one's error norm is below 1; the next size proposed from it."""
         t, y = self.t, self.y
         min_step = 10 * np.abs(np.nextafter(t, self.direction * np.inf) - t)
         if self.h_abs > self.max_step:
@@ -272,9 +276,11 @@ class RungeKutta:
         return True, None
 
     def dense_output(self) -> DenseOutput | ConstantDenseOutput:
-        """The interpolant over the last step."""
+        """The interpolant over the last step.
+
+        :raises SolverError: no step taken yet (a RuntimeError, as scipy's)."""
         if self.t_old is None:
-            raise RuntimeError("Dense output is available after a successful step was made.")
+            raise SolverError("Dense output is available after a successful step was made.")
         if self.n == 0 or self.t == self.t_old:
             return ConstantDenseOutput(self.t_old, self.t, self.y)
         return DenseOutput(self.t_old, self.t, self.y_old, self.K.T.dot(self.P))
