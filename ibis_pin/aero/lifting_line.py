@@ -67,6 +67,10 @@ SECTION_LIFT_SLOPE = 2.0 * math.pi
 #: regularisation (Vatistas n = 2 core, :mod:`ibis_pin.aero.vortex`). At the nearest control
 #: point (half a width away) it changes a trailing leg's velocity by 1 − 1/√(1 + 0.2⁴) ≈ 8e-4.
 CORE_WIDTH_FRACTION = 0.1
+#: Defaults of the bird model's solver options (``LiftingLineModel(..., **solver_options)``).
+SOLVER_DEFAULTS = {"core_width_fraction": CORE_WIDTH_FRACTION, "rtol": DEFAULT_RTOL,
+                   "max_iterations": DEFAULT_MAX_ITERATIONS}
+
 __all__ = ["LiftingLineConvergenceError", "LiftingLineSolution", "section_polar", "solve_lifting_line",
            "solve_lifting_line_batch", "DEFAULT_RTOL", "DEFAULT_MAX_ITERATIONS"]
 @dataclass(frozen=True)

@@ -32,15 +32,14 @@ from ibis_pin.aero.blade_element import BladeElementModel
 from ibis_pin.aero.carry_through import carry_through_segment
 from ibis_pin.aero.circulation_solver import spanwise_adjacency
 from ibis_pin.aero.lifting_line import (
-    CORE_WIDTH_FRACTION,
-    DEFAULT_MAX_ITERATIONS,
-    DEFAULT_RTOL,
+    SOLVER_DEFAULTS,
     LiftingLineSolution,
     _geometry,
     _wake_direction,
     section_polar,
     solve_lifting_line_arrays,
 )
+from ibis_pin.aero.lifting_line_frames import fused_loads
 from ibis_pin.aero.loads import AeroLoads, AeroLoadsBatch, check_strip_wind
 from ibis_pin.aero.polar import Polar
 from ibis_pin.aero.strip_kinematics import StripKinematics
@@ -48,9 +47,6 @@ from ibis_pin.aero.tail_downwash import WingVortexSystem
 from ibis_pin.aero.vortex import dot_last
 from ibis_pin.exceptions import ParameterError
 from ibis_pin.model.joint_kinematics import JointKinematics, cross_last, joint_kinematics, support_mask
-
-_SOLVER_DEFAULTS = {"core_width_fraction": CORE_WIDTH_FRACTION, "rtol": DEFAULT_RTOL,
-                    "max_iterations": DEFAULT_MAX_ITERATIONS}
 
 
 class LiftingLineModel:
@@ -83,9 +79,9 @@ class LiftingLineModel:
             body_carry_through)
         self.layout = self.blade.layout
         self.kinematic_joints = self.blade.kinematic_joints
-        unknown = sorted(set(solver_options) - set(_SOLVER_DEFAULTS))
+        unknown = sorted(set(solver_options) - set(SOLVER_DEFAULTS))
         if unknown:
-            raise ParameterError(unknown[0], f"is not a solver option (have {sorted(_SOLVER_DEFAULTS)})")
+            raise ParameterError(unknown[0], f"is not a solver option (have {sorted(SOLVER_DEFAULTS)})")
         self.solver_options = solver_options
         self.last_solution: LiftingLineSolution | None = None
         self._last_wake: tuple | None = None  # the inputs of last_vortex_system, built on demand
@@ -175,6 +171,16 @@ class LiftingLineModel:
         vs = np.asarray(vs, dtype=float)
         offset = self.blade.check_alpha_offset(alpha_offset_rad, vs.shape[0])
         strip_wind = check_strip_wind(strip_wind_m_s, (vs.shape[0], self.layout.n_strips, 3))
+        if kernels.USE_NUMBA and strip_wind is None:
+            loads = fused_loads(self, kin, vs, wind_m_s, offset)  # one compiled call; None: degenerate
+            if loads is not None:
+                return loads
+        return self.loads_python(kin, vs, wind_m_s, offset, strip_wind)
+
+    def loads_python(self, kin: JointKinematics, vs: np.ndarray, wind_m_s, offset, strip_wind) -> AeroLoadsBatch:
+        """:meth:`loads_batch` step by step (checked offsets and strip winds): the reference of
+        :func:`~ibis_pin.aero.lifting_line_frames.fused_loads`, and its path for strip winds, stalled
+        frames (the viscous stage) and degenerate inputs."""
         sk = self.blade.strip_kinematics_batch(kin, vs, wind_m_s, strip_wind)  # the blade element's strips
         v_frame, wind = sk.velocity_m_s, sk.wind_m_s
         strip_rot = sk.strip_rotation  # (F, n, 3, 3)
@@ -195,7 +201,7 @@ class LiftingLineModel:
         else:
             d_hat = _wake_direction(free_stream if (speed > 0.0).all() else None, sk.air_velocity_m_s,
                                     arrays["area_m2"], arrays["chord_axis"])
-        opts = {**_SOLVER_DEFAULTS, **self.solver_options}
+        opts = {**SOLVER_DEFAULTS, **self.solver_options}
         roots = self._roots if self.body_carry_through else None
         sol = solve_lifting_line_arrays(
             arrays, self.blade.air_density_kg_m3, self.blade.kinematic_viscosity_m2_s, self.polar, d_hat,
