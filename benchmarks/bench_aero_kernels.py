@@ -2,7 +2,9 @@
 
 Prints, side by side for ``IBIS_PIN_NUMBA`` on and off (:data:`ibis_pin.aero.kernels.USE_NUMBA`):
 
-- µs per ``LiftingLineModel.evaluate`` (one instant, the RK45 flight integration's call) and
+- µs per ``LiftingLineModel.evaluate`` (one instant, the RK45 flight integration's call) on the
+  numpy path, the compiled kernels called step by step (``loads_python``) and the one compiled
+  call (:mod:`ibis_pin.aero.lifting_line_frames`), and
   per ``BladeElementModel.evaluate`` for reference, on the Table 5.1 gait at 15 m/s;
 - µs per ``HybridDynamics.instant_batch`` over 32 frames (the periodic-orbit / power-trim call)
   with the lifting line;
@@ -104,9 +106,13 @@ def main() -> None:
     t = np.arange(32) / (32 * bird.params.gait.frequency_hz)
     q_free, v_free = qs[:, dyn.idx_free], vs[:, dyn.idx_free]  # Euler base: q and v indices agree
     print(f"blade element evaluate: {best_time(lambda: be.evaluate(qs[3], vs[3]), 200) * 1e6:8.1f} µs")
-    for flag in (False, True):
+    import ibis_pin.aero.lifting_line_model as ll_model
+
+    fused = ll_model.fused_loads
+    for flag, one_call in ((False, False), (True, False), (True, True)):
         kernels.USE_NUMBA = flag
-        name = "compiled" if flag else "numpy   "
+        ll_model.fused_loads = fused if one_call else (lambda *args: None)  # None: the step-by-step path
+        name = "compiled, one call   " if one_call else ("compiled, step by step" if flag else "numpy               ")
         ll.evaluate(qs[3], vs[3])
         one = best_time(lambda: ll.evaluate(qs[3], vs[3]), 100)
         batch = best_time(lambda: dyn.instant_batch(t, q_free, v_free), 10)

@@ -46,18 +46,21 @@ def _compare(reference, fused, skip=("iterations", "residual_m2_s")):
     return worst
 
 
-@pytest.mark.parametrize("disturbed", [False, True])
-def test_fused_equals_the_python_path(bird, model, trimmed_15, disturbed):
+@pytest.mark.parametrize("case", ["still air", "wind and twist", "strip winds"])
+def test_fused_equals_the_python_path(bird, model, trimmed_15, case):
     # property: loads, solution and vortex system of the compiled call equal the Python path's on
-    # the trimmed wingbeat, also with a wind and per-strip angle offsets (hand twist)
+    # the trimmed wingbeat, also with a wind and per-strip angle offsets (hand twist), and with
+    # per-strip winds (a formation's wake field)
     q, v = _states(bird, trimmed_15)
     kin = joint_kinematics(model.model, model.data, model.kinematic_joints, q)
     rng = np.random.default_rng(15)
-    wind = np.array([0.4, -0.2, 0.3]) if disturbed else None
-    offset = np.radians(1.0) * rng.standard_normal((q.shape[0], model.layout.n_strips)) if disturbed else None
-    reference = model.loads_python(kin, v, wind, offset, None)
+    f, n = q.shape[0], model.layout.n_strips
+    wind = np.array([0.4, -0.2, 0.3]) if case != "still air" else None
+    offset = np.radians(1.0) * rng.standard_normal((f, n)) if case == "wind and twist" else None
+    strip_wind = 0.3 * rng.standard_normal((f, n, 3)) if case == "strip winds" else None
+    reference = model.loads_python(kin, v, wind, offset, strip_wind)
     ref_solution, ref_system = model.last_solution, model.last_vortex_system
-    fused = model.loads_batch(kin, v, wind, offset)
+    fused = model.loads_batch(kin, v, wind, offset, strip_wind)
     assert _compare(reference, fused) <= AGREE
     assert _compare(ref_solution, model.last_solution) <= AGREE
     assert _compare(ref_system, model.last_vortex_system) <= AGREE

@@ -1,7 +1,7 @@
 """The bird's lifting-line loads of F instants by one compiled call (issue 15).
 
 :func:`fused_loads` is the path of :meth:`LiftingLineModel.loads_batch` when the compiled kernels
-are on and there is no strip wind: :func:`ibis_pin.aero.lifting_line_fused.lifting_line_frames`
+are on: :func:`ibis_pin.aero.lifting_line_fused.lifting_line_frames`
 computes what :meth:`LiftingLineModel.loads_python` computes step by step (the same kernels, the
 numpy steps between them as element loops; the same numbers to round-off,
 ``tests/test_lifting_line_fused.py``), here wrapped into the same objects: the
@@ -35,6 +35,8 @@ from ibis_pin.compiled.switch import LazyModule
 #: The module :mod:`ibis_pin.aero.lifting_line_fused` (numba) on call.
 compiled_frames = LazyModule("ibis_pin.aero.lifting_line_fused")
 
+#: The kernel's strip-wind argument when there is none (not read).
+_NO_STRIP_WIND = np.zeros((1, 1, 3))
 #: Fields of :class:`AeroLoadsBatch` without a frame axis.
 _UNFRAMED = ("fext_joint_ids", "n_joints", "wind_m_s")
 
@@ -68,10 +70,11 @@ def _static_arguments(model, joints: tuple) -> tuple:
     return cache[key]
 
 
-def fused_loads(model, kin, vs: np.ndarray, wind_m_s, offset) -> AeroLoadsBatch | None:
+def fused_loads(model, kin, vs: np.ndarray, wind_m_s, offset, strip_wind=None) -> AeroLoadsBatch | None:
     """:meth:`LiftingLineModel.loads_batch` of ``model`` (module doc) at the gathered joint
     kinematics ``kin`` and rates ``vs`` (F × n_v), uniform wind ``wind_m_s`` (3,) [m/s] or None,
-    checked offsets ``offset`` (F × n) [rad] or None; sets ``model.last_solution`` and the
+    checked offsets ``offset`` (F × n) [rad] or None and strip winds ``strip_wind`` (F × n × 3)
+    [m/s] or None; sets ``model.last_solution`` and the
     vortex system's inputs (the bound segments, axes and air velocities: what
     :func:`~ibis_pin.aero.lifting_line_model._vortex_system` reads). ``None`` for a degenerate
     batch (the caller's Python path)."""
@@ -87,7 +90,8 @@ def fused_loads(model, kin, vs: np.ndarray, wind_m_s, offset) -> AeroLoadsBatch 
     cont = kernels.contiguous
     compiled_frames().lifting_line_frames(
         cont(kin.rotation), cont(kin.origin_world), cont(kin.jacobian_world), cont(kin.mask), cont(vs), wind,
-        wind_m_s is not None, np.zeros((f, n)) if offset is None else cont(offset), sv, ss, fv, fs, iterations,
+        wind_m_s is not None, _NO_STRIP_WIND if strip_wind is None else cont(strip_wind), strip_wind is not None,
+        np.zeros((f, n)) if offset is None else cont(offset), sv, ss, fv, fs, iterations,
         status, fext, *static,
     )  # fmt: skip  (writes the buffers, returns nothing)
     if status[0] == 2:
@@ -114,14 +118,14 @@ def fused_loads(model, kin, vs: np.ndarray, wind_m_s, offset) -> AeroLoadsBatch 
     arrays = {"bound_start_m": sv[2], "bound_end_m": sv[3], "chord_axis": sv[4], "normal_axis": sv[5],
               "air_velocity_m_s": sv[1]}
     if status.any():
-        _merge_python(model, kin, vs, wind_m_s, offset, np.flatnonzero(status), loads, sol, arrays)
+        _merge_python(model, kin, vs, wind_m_s, offset, strip_wind, np.flatnonzero(status), loads, sol, arrays)
     model.last_solution = sol
     model._last_wake = (arrays, fv[0], float(core_fraction), sol, model._roots if carry else None)
     model._last_vortex_system = None
     return loads
 
 
-def _merge_python(model, kin, vs, wind_m_s, offset, redo, loads, sol, arrays) -> None:
+def _merge_python(model, kin, vs, wind_m_s, offset, strip_wind, redo, loads, sol, arrays) -> None:
     """Solve frames ``redo`` by :meth:`LiftingLineModel.loads_python` (the viscous stage) and write
     them into the batch's ``loads``, ``sol`` and ``arrays`` (in place). A convergence error is
     raised as the Python path raises it for the whole batch (the same frame index)."""
@@ -131,9 +135,10 @@ def _merge_python(model, kin, vs, wind_m_s, offset, redo, loads, sol, arrays) ->
         jacobian_local=None if kin.jacobian_local is None else kin.jacobian_local[redo],
     )  # fmt: skip
     try:
-        sub = model.loads_python(part, vs[redo], wind_m_s, None if offset is None else offset[redo], None)
+        sub = model.loads_python(part, vs[redo], wind_m_s, None if offset is None else offset[redo],
+                                 None if strip_wind is None else strip_wind[redo])
     except LiftingLineConvergenceError:
-        model.loads_python(kin, vs, wind_m_s, offset, None)  # raises with the batch's frame index
+        model.loads_python(kin, vs, wind_m_s, offset, strip_wind)  # raises with the batch's frame index
         raise
     for name, value in _frame_fields(sub, _UNFRAMED):
         getattr(loads, name)[redo] = value

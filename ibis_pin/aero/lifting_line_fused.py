@@ -95,10 +95,12 @@ def _frames(rotation, origin_world, jac, mask, vs, slots, frame_rot, frame_pos, 
 
 
 @_jit
-def _strips(rot, origin, vel_local, wind, has_wind, seg, y, half_width, sv, ss):
+def _strips(rot, origin, vel_local, wind, has_wind, strip_wind, has_strip_wind, seg, y, half_width, sv, ss):
     """The strips of :meth:`BladeElementModel.strip_kinematics_batch` and the bound segments of
     :meth:`LiftingLineModel.loads_batch`: points, air velocities u⊥ (chord plane), bound ends
-    p ∓ ½ w ŷ, chord and normal axes into ``sv``, the kinematic airspeed into ``ss``."""
+    p ∓ ½ w ŷ, chord and normal axes into ``sv``, the kinematic airspeed into ``ss``; with
+    ``has_strip_wind`` the strips' extra air velocities ``strip_wind`` (F, n, 3) [m/s, earth
+    axes] enter u⊥ (their chord-plane components)."""
     n_f, n = rot.shape[0], seg.size
     for f in range(n_f):
         for i in range(n):
@@ -111,6 +113,10 @@ def _strips(rot, origin, vel_local, wind, has_wind, seg, y, half_width, sv, ss):
                 u_z = (wind[0] * r[0, 2] + wind[1] * r[1, 2] + wind[2] * r[2, 2]) - v_z
             else:
                 u_x, u_z = 0.0 - v_x, 0.0 - v_z
+            if has_strip_wind:  # (ĉ·w, n̂·w) of the strip's wind
+                w = strip_wind[f, i]
+                u_x += w[0] * r[0, 0] + w[1] * r[1, 0] + w[2] * r[2, 0]
+                u_z += w[0] * r[0, 2] + w[1] * r[1, 2] + w[2] * r[2, 2]
             speed = math.hypot(u_x, u_z)
             moving = 1.0 if speed > 0.0 else 0.0
             ss[0, f, i] = speed
@@ -141,11 +147,12 @@ def _wake(v_origin, wind, body, fv):
 
 
 @_jit
-def lifting_line_frames(rotation, origin_world, jac, mask, vs, wind, has_wind, offset, sv, ss, fv, fs, iterations,
-                        status, fext, slots, frame_rot, frame_pos, on_origins, seg, y, half_width, chord, area, right,
-                        consts, knobs, p_guess, p_real, p_strip, load_slot):
+def lifting_line_frames(rotation, origin_world, jac, mask, vs, wind, has_wind, strip_wind, has_strip_wind, offset, sv,
+                        ss, fv, fs, iterations, status, fext, slots, frame_rot, frame_pos, on_origins, seg, y,
+                        half_width, chord, area, right, consts, knobs, p_guess, p_real, p_strip, load_slot):
     """The lifting-line loads of F instants (module doc). Per call: the inputs of :func:`_frames`
-    and :func:`_strips` and ``offset`` (F, n) [rad]; the outputs ``sv``
+    and :func:`_strips` (``strip_wind`` (F, n, 3) [m/s], read with ``has_strip_wind``) and
+    ``offset`` (F, n) [rad]; the outputs ``sv``
     (:data:`STRIP_VECTORS`), ``ss`` (:data:`STRIP_SCALARS`), ``fv`` (:data:`FRAME_VECTORS`),
     ``fs`` (:data:`FRAME_SCALARS`), ``iterations`` (F,), ``status`` (F,) (0 solved, 1 viscous
     stage needed, 2 degenerate batch) and ``fext`` (F, slots, 6). Per model: the frames' slots
@@ -159,7 +166,7 @@ def lifting_line_frames(rotation, origin_world, jac, mask, vs, wind, has_wind, o
     v_origin, vel_local = np.empty((n_f, n_s, 3)), np.empty((n_f, n_s, 6))
     _frames(rotation, origin_world, jac, mask, vs, slots, frame_rot, frame_pos, on_origins, rot, origin, v_origin,
             vel_local)
-    _strips(rot, origin, vel_local, wind, has_wind, seg, y, half_width, sv, ss)
+    _strips(rot, origin, vel_local, wind, has_wind, strip_wind, has_strip_wind, seg, y, half_width, sv, ss)
     ux_kin, uz_kin = np.empty((n_f, n)), np.empty((n_f, n))  # u·ĉ, u·n̂ [m/s], from strip_geometry
     a, b, mid, dl = np.empty((n_f, n, 3)), np.empty((n_f, n, 3)), np.empty((n_f, n, 3)), np.empty((n_f, n, 3))
     core = np.empty((n_f, n))
@@ -209,13 +216,13 @@ def lifting_line_frames(rotation, origin_world, jac, mask, vs, wind, has_wind, o
             ss[2, f, i], ss[4, f, i], ss[5, f, i] = alpha, speed, state[f, 5, i]
             ss[6, f, i] = _coefficients(alpha, speed * chord[i] / consts[3], p_strip)[1]
             ss[3, f, i] = math.atan2(-uz_kin[f, i], -ux_kin[f, i]) + offset[f, i]
-    _loads(sv, ss, fv, fs, g, g_body, a, b, dl, ux_kin, uz_kin, state, rot, origin, v_origin, wind, seg, y, area,
-           right, consts, load_slot, frame_rot, frame_pos, fext)
+    _loads(sv, ss, fv, fs, g, g_body, a, b, dl, ux_kin, uz_kin, state, rot, origin, v_origin, wind, strip_wind,
+           has_strip_wind, seg, y, area, right, consts, load_slot, frame_rot, frame_pos, fext)
 
 
 @_jit
-def _loads(sv, ss, fv, fs, g, g_body, a, b, dl, ux_kin, uz_kin, state, rot, origin, v_origin, wind, seg, y, area,
-           right, consts, load_slot, frame_rot, frame_pos, fext):
+def _loads(sv, ss, fv, fs, g, g_body, a, b, dl, ux_kin, uz_kin, state, rot, origin, v_origin, wind, strip_wind,
+           has_strip_wind, seg, y, area, right, consts, load_slot, frame_rot, frame_pos, fext):
     """Strip forces, the carry-through's loads, the body drag and the bird loads of the solved
     frames (:meth:`LiftingLineModel._assemble`)."""
     n_f, n = ux_kin.shape[0], seg.size
@@ -242,8 +249,9 @@ def _loads(sv, ss, fv, fs, g, g_body, a, b, dl, ux_kin, uz_kin, state, rot, orig
         speed = math.sqrt(v2)
         for c in range(3):  # D = −½ρ S_fp |v_rel| v_rel
             fv[2, f, c] = -consts[4] * speed * (v_body[f, c] - wind[c]) if consts[5] > 0.0 else 0.0
-            for i in range(n):
-                strip_velocity[f, i, c] = wind[c] - sv[1, f, i, c]
+            for i in range(n):  # the air at the strip (wind + its own) − u⊥: the strip's chord-plane velocity
+                air = wind[c] + strip_wind[f, i, c] if has_strip_wind else wind[c]
+                strip_velocity[f, i, c] = air - sv[1, f, i, c]
     sides = np.empty((n_f, 2, 3))
     bird_loads(sv[10], strip_velocity, sv[0], np.ascontiguousarray(origin[:, body]), v_body, rot, seg, y, right,
                fv[2], fv[7] if carry else fv[2], carry, frame_rot, frame_pos, load_slot, fs[0], fv[5], sides,

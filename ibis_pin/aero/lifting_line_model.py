@@ -171,16 +171,16 @@ class LiftingLineModel:
         vs = np.asarray(vs, dtype=float)
         offset = self.blade.check_alpha_offset(alpha_offset_rad, vs.shape[0])
         strip_wind = check_strip_wind(strip_wind_m_s, (vs.shape[0], self.layout.n_strips, 3))
-        if kernels.USE_NUMBA and strip_wind is None:
-            loads = fused_loads(self, kin, vs, wind_m_s, offset)  # one compiled call; None: degenerate
+        if kernels.USE_NUMBA:
+            loads = fused_loads(self, kin, vs, wind_m_s, offset, strip_wind)  # one compiled call; None: degenerate
             if loads is not None:
                 return loads
         return self.loads_python(kin, vs, wind_m_s, offset, strip_wind)
 
     def loads_python(self, kin: JointKinematics, vs: np.ndarray, wind_m_s, offset, strip_wind) -> AeroLoadsBatch:
         """:meth:`loads_batch` step by step (checked offsets and strip winds): the reference of
-        :func:`~ibis_pin.aero.lifting_line_frames.fused_loads`, and its path for strip winds, stalled
-        frames (the viscous stage) and degenerate inputs."""
+        :func:`~ibis_pin.aero.lifting_line_frames.fused_loads`, and its path for stalled frames (the
+        viscous stage) and degenerate inputs."""
         sk = self.blade.strip_kinematics_batch(kin, vs, wind_m_s, strip_wind)  # the blade element's strips
         v_frame, wind = sk.velocity_m_s, sk.wind_m_s
         strip_rot = sk.strip_rotation  # (F, n, 3, 3)
