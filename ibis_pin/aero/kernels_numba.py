@@ -149,10 +149,12 @@ def _lu_solve(jac, rhs, out):
             for j in range(n):
                 jac[c, j], jac[piv, j] = jac[piv, j], jac[c, j]
             perm[c], perm[piv] = perm[piv], perm[c]
+        upper = jac[c, c + 1 :]
         for i in range(c + 1, n):
             jac[i, c] /= jac[c, c]
-            for j in range(c + 1, n):
-                jac[i, j] -= jac[i, c] * jac[c, j]
+            factor, row = jac[i, c], jac[i, c + 1 :]
+            for j in range(row.size):  # a loop over a whole view: vectorised (the same operations)
+                row[j] -= factor * upper[j]
     for i in range(n):
         s = rhs[perm[i]]
         for j in range(i):
@@ -199,8 +201,9 @@ def _solve_frame(f, gamma, ux0, uz0, gx, gz, half_chord, offset, p, tolerance, m
                 step[i] = -relaxation * r[i] / max(diag, 1.0)
         else:
             for i in range(n):
-                for j in range(n):
-                    jac[i, j] = -(a[i] * gx[f, i, j] + b[i] * gz[f, i, j])
+                row, gx_i, gz_i, a_i, b_i = jac[i], gx[f, i], gz[f, i], a[i], b[i]
+                for j in range(row.size):
+                    row[j] = -(a_i * gx_i[j] + b_i * gz_i[j])
                 jac[i, i] += 1.0
                 rhs[i] = -r[i]
             if not _lu_solve(jac, rhs, step):  # singular: least squares
