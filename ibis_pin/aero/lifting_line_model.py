@@ -303,11 +303,15 @@ def _vortex_system(arrays: dict, d_hat: np.ndarray, core_width_fraction: float, 
                             core_radius_m=core)
 
 
+_SINGLE_FIELDS = tuple(f.name for f in dataclasses.fields(AeroLoads))
+
+
 def _single(batch: AeroLoadsBatch) -> AeroLoads:
-    """Frame 0 of a batch as :class:`AeroLoads`."""
-    fields = {f.name: getattr(batch, f.name) for f in dataclasses.fields(AeroLoads)}
-    for name, value in fields.items():
-        if isinstance(value, np.ndarray):
-            fields[name] = value[0]
+    """Frame 0 of a batch as :class:`AeroLoads` (the per-step call of the flight integration:
+    the field names listed once)."""
+    fields = {}
+    for name in _SINGLE_FIELDS:
+        value = getattr(batch, name)
+        fields[name] = value[0] if isinstance(value, np.ndarray) else value
     fields["power_W"] = float(batch.power_W[0])
     return AeroLoads(**fields)
