@@ -102,13 +102,114 @@ PNG_COMPRESS_LEVEL = 1
 
 
 def save_figure(fig: Any, path: str | Path, dpi: int = 120, metadata: Mapping[str, str] | None = None) -> Path:
-    """Save a matplotlib figure atomically as PNG cropped to its tight bounding box, padded by
-    ``savefig.pad_inches`` (the image of ``bbox_inches="tight"``), compressed at
-    :data:`PNG_COMPRESS_LEVEL`; ``metadata`` goes into its text chunks."""
+    """Save a matplotlib figure atomically as PNG cropped to its ink, padded by
+    ``savefig.pad_inches``, compressed at :data:`PNG_COMPRESS_LEVEL`; ``metadata`` goes into
+    its text chunks (with matplotlib's ``Software``, as ``savefig`` writes them).
+
+    The figure is drawn once, on the whole canvas at ``dpi`` (:func:`canvas_rgba`), and the
+    pixels are cropped to everything that is not background (:func:`ink_box`): the image
+    of ``bbox_inches="tight"`` (tests/test_figure_crop.py), which draws twice (issue 15).
+    When ink touches the canvas edge (content beyond the figure, which a crop would cut),
+    the figure is drawn again at its padded tight box instead (:func:`_tight_png`).
+    Limitation of the crop: an artist wholly outside the canvas leaves no ink and is left out
+    (as by a plain ``savefig``); the figures of this package keep inside their canvas.
+    """
+    import matplotlib  # loaded with the figure
+
+    rgba = canvas_rgba(fig, dpi)
+    box = ink_box(rgba, saved_face_rgba(fig))
+    if box is None:
+        png = _tight_png(fig, dpi, metadata)
+    else:
+        pad_px = round(matplotlib.rcParams["savefig.pad_inches"] * dpi)
+        png = _encode_png(_padded(rgba, box, pad_px), dpi, metadata)
+    return atomic_write_bytes(path, png)
+
+
+def canvas_rgba(fig: Any, dpi: int) -> np.ndarray:
+    """The pixels ``savefig`` draws for ``fig`` at ``dpi`` on the whole canvas (Agg), rows
+    from the top: (H, W, 4) uint8 RGBA, not premultiplied; ``savefig.bbox`` is ignored."""
+    import matplotlib
+
+    buf = io.BytesIO()
+    with matplotlib.rc_context({"savefig.bbox": "standard"}):
+        fig.savefig(buf, format="rgba", dpi=dpi)
+    width = int(fig.get_figwidth() * dpi)  # as the Agg renderer truncates the canvas size
+    return np.frombuffer(buf.getbuffer(), dtype=np.uint8).reshape(-1, width, 4)
+
+
+def saved_face_rgba(fig: Any) -> np.ndarray:
+    """The figure's face as ``savefig`` paints it, the background of the canvas: RGBA in
+    0–255 [-] (float, rounded as Agg rounds); ``savefig.transparent`` gives alpha 0, and
+    ``savefig.facecolor`` ``"auto"`` the figure's own facecolor."""
+    import matplotlib
+    from matplotlib.colors import to_rgba
+
+    if matplotlib.rcParams["savefig.transparent"]:
+        return np.zeros(4)
+    color = matplotlib.rcParams["savefig.facecolor"]
+    face = fig.get_facecolor() if isinstance(color, str) and color == "auto" else color
+    return np.floor(np.asarray(to_rgba(face)) * 255.0 + 0.5)
+
+
+def ink_box(rgba: np.ndarray, face: np.ndarray) -> tuple[slice, slice] | None:
+    """Rows and columns of ``rgba`` (H, W, 4 uint8) holding ink, or ``None`` when ink
+    touches the canvas edge (or covers its top-left pixel) or there is none.
+
+    Background is the pixel value of the top-left corner, which must be the saved face
+    ``face`` (RGBA 0–255, :func:`saved_face_rgba`) within one level per channel (Agg's
+    rounding of a translucent face); ink is every pixel of another value, or, on a fully
+    transparent face (alpha 0), every pixel with alpha > 0 (colour does not show there).
+    """
+    corner = rgba[0, 0].astype(float)
+    if face[3] == 0.0:
+        if corner[3] != 0:
+            return None
+        ink = rgba[:, :, 3] != 0
+    else:
+        if np.any(np.abs(corner - face) > 1.0):
+            return None
+        pixels = rgba.view(np.uint32)[:, :, 0]  # one comparison per pixel
+        ink = pixels != pixels[0, 0]
+    rows, cols = ink.any(axis=1), ink.any(axis=0)
+    if rows[0] or rows[-1] or cols[0] or cols[-1] or not rows.any():
+        return None
+    r, c = np.flatnonzero(rows), np.flatnonzero(cols)
+    return slice(r[0], r[-1] + 1), slice(c[0], c[-1] + 1)
+
+
+def _padded(rgba: np.ndarray, box: tuple[slice, slice], pad_px: int) -> np.ndarray:
+    """The ``box`` of ``rgba`` with ``pad_px`` pixels of background around it (the canvas's
+    own pixels where it has them, its corner pixel beyond)."""
+    rows, cols = box
+    r0, r1, c0, c1 = rows.start - pad_px, rows.stop + pad_px, cols.start - pad_px, cols.stop + pad_px
+    height, width = rgba.shape[:2]
+    if r0 >= 0 and c0 >= 0 and r1 <= height and c1 <= width:
+        return rgba[r0:r1, c0:c1]
+    out = np.empty((r1 - r0, c1 - c0, 4), dtype=np.uint8)
+    out[:] = rgba[0, 0]
+    out[pad_px:pad_px + rows.stop - rows.start, pad_px:pad_px + cols.stop - cols.start] = rgba[box]
+    return out
+
+
+def _encode_png(rgba: np.ndarray, dpi: int, metadata: Mapping[str, str] | None) -> bytes:
+    """PNG of ``rgba`` (H, W, 4 uint8) through matplotlib's ``imsave``, the encoder ``savefig``
+    uses: the same chunks (text with ``Software``, pHYs at ``dpi``)."""
+    from matplotlib.image import imsave
+
+    buf = io.BytesIO()
+    imsave(buf, np.ascontiguousarray(rgba), format="png", origin="upper", dpi=dpi, metadata=dict(metadata or {}),
+           pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
+    return buf.getvalue()
+
+
+def _tight_png(fig: Any, dpi: int, metadata: Mapping[str, str] | None) -> bytes:
+    """PNG of ``fig`` drawn at its padded tight box (:func:`_tight_box`): the fallback of
+    :func:`save_figure` for content beyond the canvas."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi, bbox_inches=_tight_box(fig, dpi), metadata=dict(metadata or {}),
                 pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
-    return atomic_write_bytes(path, buf.getvalue())
+    return buf.getvalue()
 
 
 def _tight_box(fig: Any, dpi: int) -> Any:

@@ -114,10 +114,22 @@ def pitching_moment_figure(result: FlightResult, mean_chord_m: float) -> Figure:
     return fig
 
 
+#: Left margin of the 5 in × 5 in phase diagrams [figure fraction]: 0.85 in, room for tick labels
+#: such as ``−0.75`` and the two-line-high y label (matplotlib's 0.125, 0.625 in, put the label
+#: of the velocity diagram 0.10 in beyond the canvas; issue 15: then the figure can be cropped
+#: from one drawing, :func:`~ibis_pin.outputs.files.save_figure`).
+PHASE_LEFT = 0.17
+
+#: Bottom margin of the 8 in × 3.5 in flight path [figure fraction]: 0.525 in for the x tick
+#: labels and the x label (matplotlib's 0.11, 0.385 in, cut the label's descenders by 0.05 in).
+PATH_BOTTOM = 0.15
+
+
 def _phase_figure(values: np.ndarray, quantity: str, symbol: str, unit: str, mark: Callable[[Any], None]) -> Figure:
     """Vertical (−z, up) against horizontal (x) component of a body CoG quantity (N × 3);
     ``mark(ax)`` adds the figure's reference point."""
     fig, ax = plt.subplots(figsize=(5, 5))
+    fig.subplots_adjust(left=PHASE_LEFT)
     ax.plot(values[:, 0], -values[:, 2], color="tab:blue")
     mark(ax)
     finish_axes(
@@ -148,6 +160,7 @@ def flight_path_figure(result: FlightResult) -> Figure:
     """Fig. 5.7 analogue: body CoG path, altitude (−z) against distance [m]."""
     pos = result.base_position()
     fig, ax = plt.subplots(figsize=(8, 3.5))
+    fig.subplots_adjust(bottom=PATH_BOTTOM)
     ax.plot(pos[:, 0], -pos[:, 2] * 1e3, color="tab:blue")
     finish_axes(ax, "distance x [m]", "altitude −z [mm]", f"Flight path over {result.cycles} wingbeat(s)")
     return fig

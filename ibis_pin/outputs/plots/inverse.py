@@ -41,14 +41,21 @@ def muscle_forces_figure(inv: InverseResult):
 
 
 def activations_figure(inv: InverseResult):
-    """Activation a and excitation s of each right-wing muscle [-] over the wingbeat."""
+    """Activation a and excitation s of each right-wing muscle [-] over the wingbeat.
+
+    The muscles' titles sit at the top of their axes (``y=1.0``), where matplotlib would put
+    them anyway: it lifts a title only over top-side x tick labels or a y offset text, and
+    these axes have neither (x labels below, y ticked at 0, 0.5, 1). Fixed, the title skips
+    the search, which measures the hidden x tick labels of each inner axes (issue 15: 15–25 ms
+    of the figure's ~140 ms drawing).
+    """
     idx = _right(inv)
     fig, axes = plt.subplots(len(idx) // 2, 2, figsize=(9, 8), sharex=True, sharey=True)
     x = _phase(inv)
     for ax, i in zip(axes.ravel(), idx, strict=True):
         ax.plot(x, inv.activations[:, i], label="activation a")
         ax.plot(x, inv.excitations[:, i], "--", label="excitation s (Eq. 4.18 inverted)")
-        ax.set_title(inv.muscle_names[i][:-2], fontsize=9)
+        ax.set_title(inv.muscle_names[i][:-2], fontsize=9, y=1.0)  # fixed: see the docstring
         ax.set_ylim(-0.05, 1.05)
         ax.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=7)
