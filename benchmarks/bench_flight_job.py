@@ -92,7 +92,8 @@ def stage_breakdown(gait: str, aero: str) -> None:
         (job, "fly", "flight (integration + sampling)"), (job, "static_optimization", "static optimisation"),
         (job, "breakdown_summary", "power breakdown"), (flight_plots, "flight_figures", "flight figures (build)"),
         (inverse_plots, "inverse_figures", "inverse figures (build)"), (job, "write_run", "results folder (write)"),
-        (files, "save_figure", "  figures (render + save)"), (PIL.Image.Image, "save", "    PNG encoding"),
+        (files, "save_figures", "  figures (render + save)"), (files, "_render", "    drawing + crop"),
+        (PIL.Image.Image, "save", "    PNG encoding (writer thread)"),
         (replay_html, "replay_from_results", "  replay.html (build + write)"), (files, "write_csv", "  timeseries.csv"),
     ):
         stages.wrap(owner, name, label)

@@ -14,7 +14,14 @@ import pytest  # noqa: E402
 from matplotlib.transforms import Bbox  # noqa: E402
 from PIL import Image  # noqa: E402
 
-from ibis_pin.outputs.files import _tight_png, canvas_rgba, ink_box, save_figure, saved_face_rgba  # noqa: E402
+from ibis_pin.outputs.files import (  # noqa: E402
+    _tight_png,
+    canvas_rgba,
+    ink_box,
+    save_figure,
+    save_figures,
+    saved_face_rgba,
+)
 
 DPI = 120
 PAD_PX = 12  # savefig.pad_inches 0.1 in (matplotlib's default) at 120 dpi
@@ -187,6 +194,36 @@ def test_ink_box_refuses_ink_on_the_edge_and_a_foreign_corner():
     grey = np.array([230.0, 230.0, 230.0, 255.0])  # a figure saved on a 0.9 grey face
     assert ink_box(canvas, grey) is None
     assert ink_box(np.full((40, 60, 4), 255, dtype=np.uint8), WHITE) is None
+
+
+def test_save_figures_writes_the_files_of_save_figure(tmp_path):
+    # property: the pipelined writer (draw here, encode and write in a worker thread) writes
+    # byte for byte the PNGs of save_figure, the crop and the tight fallback alike
+    edged = _one_axes()
+    edged.text(0.5, 0.0, "a note across the bottom edge", ha="center", va="center")  # -> fallback
+    figures = {"cropped": _one_axes(), "edged": edged}
+    tags = {"ibis-pin run_id": "r1"}
+    try:
+        paths = save_figures(figures, tmp_path / "together", metadata=tags)
+        alone = [save_figure(fig, tmp_path / "alone" / f"{stem}.png", metadata=tags) for stem, fig in figures.items()]
+    finally:
+        for fig in figures.values():
+            plt.close(fig)
+    assert [p.name for p in paths] == ["cropped.png", "edged.png"]
+    for together, one in zip(paths, alone, strict=True):
+        assert together.read_bytes() == one.read_bytes()
+
+
+def test_save_figures_raises_the_writer_error(tmp_path):
+    # property: a write that fails in the worker thread (the folder is a file) is raised
+    blocker = tmp_path / "figures"
+    blocker.write_text("not a folder")
+    fig = _one_axes()
+    try:
+        with pytest.raises(OSError):
+            save_figures({"a": fig}, blocker)
+    finally:
+        plt.close(fig)
 
 
 def test_every_figure_of_the_flight_job_is_cropped(bird, trimmed_15):

@@ -114,15 +114,41 @@ def save_figure(fig: Any, path: str | Path, dpi: int = 120, metadata: Mapping[st
     Limitation of the crop: an artist wholly outside the canvas leaves no ink and is left out
     (as by a plain ``savefig``); the figures of this package keep inside their canvas.
     """
+    return _write_png(path, _render(fig, dpi, metadata), dpi, metadata)
+
+
+def save_figures(
+    figures: Mapping[str, Any], folder: str | Path, dpi: int = 120, metadata: Mapping[str, str] | None = None
+) -> list[Path]:
+    """:func:`save_figure` of each figure as ``folder/<stem>.png`` (``figures``: stem →
+    figure). The figures are drawn one after the other in this thread; one worker thread
+    encodes and writes each PNG while the next is drawn (zlib and the write release the GIL;
+    issue 15: 0.2 s of the 13 flight-job figures off the wall time on 2 cores). Every file is
+    written when this returns, and the first error of a worker is raised here."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    folder = Path(folder)
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="png") as writer:
+        pending = [writer.submit(_write_png, folder / f"{stem}.png", _render(fig, dpi, metadata), dpi, metadata)
+                   for stem, fig in figures.items()]
+    return [future.result() for future in pending]
+
+
+def _render(fig: Any, dpi: int, metadata: Mapping[str, str] | None) -> np.ndarray | bytes:
+    """The figure's pixels cropped to its ink and padded (H, W, 4 uint8), or, with ink on
+    the canvas edge, the PNG of the tight-box fallback (:func:`save_figure`)."""
     import matplotlib  # loaded with the figure
 
     rgba = canvas_rgba(fig, dpi)
     box = ink_box(rgba, saved_face_rgba(fig))
     if box is None:
-        png = _tight_png(fig, dpi, metadata)
-    else:
-        pad_px = round(matplotlib.rcParams["savefig.pad_inches"] * dpi)
-        png = _encode_png(_padded(rgba, box, pad_px), dpi, metadata)
+        return _tight_png(fig, dpi, metadata)
+    return _padded(rgba, box, round(matplotlib.rcParams["savefig.pad_inches"] * dpi))
+
+
+def _write_png(path: str | Path, rendered: np.ndarray | bytes, dpi: int, metadata: Mapping[str, str] | None) -> Path:
+    """Write :func:`_render`'s result as the PNG ``path``, atomically (encoded here if pixels)."""
+    png = rendered if isinstance(rendered, bytes) else _encode_png(rendered, dpi, metadata)
     return atomic_write_bytes(path, png)
 
 
@@ -254,8 +280,7 @@ def write_run(
         summary["provenance"] = provenance
     write_csv(out / "timeseries.csv", columns)
     tags = {"ibis-pin run_id": provenance["run_id"]} if provenance is not None else None
-    for stem, fig in figures.items():
-        save_figure(fig, out / "figures" / f"{stem}.png", metadata=tags)
+    save_figures(figures, out / "figures", metadata=tags)
     if extra is not None:
         extra(out)
     if started is not None:
