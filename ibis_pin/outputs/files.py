@@ -107,12 +107,15 @@ def save_figure(fig: Any, path: str | Path, dpi: int = 120, metadata: Mapping[st
     its text chunks (with matplotlib's ``Software``, as ``savefig`` writes them).
 
     The figure is drawn once, on the whole canvas at ``dpi`` (:func:`canvas_rgba`), and the
-    pixels are cropped to everything that is not background (:func:`ink_box`): the image
-    of ``bbox_inches="tight"`` (tests/test_figure_crop.py), which draws twice (issue 15).
-    When ink touches the canvas edge (content beyond the figure, which a crop would cut),
-    the figure is drawn again at its padded tight box instead (:func:`_tight_png`).
-    Limitation of the crop: an artist wholly outside the canvas leaves no ink and is left out
-    (as by a plain ``savefig``); the figures of this package keep inside their canvas.
+    pixels are cropped to everything that is not background (:func:`ink_box`), then padded:
+    the very pixels ``savefig`` draws at that box, and the picture of ``bbox_inches="tight"``
+    to a sub-pixel shift (whose box comes from artist extents, off the pixel grid, and
+    ignores half the spines' width), for one drawing instead of two (issue 15;
+    tests/test_figure_crop.py). When ink touches the canvas edge (content beyond the figure,
+    which a crop would cut), the figure is drawn again at its padded tight box instead
+    (:func:`_tight_png`). Limitation of the crop: an artist wholly outside the canvas leaves
+    no ink and is left out (as by a plain ``savefig``); the figures of this package keep
+    inside their canvas.
     """
     return _write_png(path, _render(fig, dpi, metadata), dpi, metadata)
 

@@ -51,6 +51,12 @@ def tracking_error_figure(result: ForwardResult, reference) -> Figure:
     return fig
 
 
+#: Bottom margin of the reserve-share bar chart [figure fraction]: 0.8 in of its 4 in for the
+#: joint names slanted at 30° below it (matplotlib's 0.11 cut them at the canvas edge, so the
+#: figure was drawn twice; issue 15, :func:`~ibis_pin.outputs.files.save_figure`).
+SHARE_BOTTOM = 0.2
+
+
 def reserve_share_figure(result: ForwardResult) -> Figure:
     """Reserve RMS over joint-torque RMS per right-wing joint, against the 10 % criterion.
 
@@ -61,6 +67,7 @@ def reserve_share_figure(result: ForwardResult) -> Figure:
     names = result.wing_joint_names[:N_WING_JOINTS]
     values = [share[n] for n in names]
     fig, ax = plt.subplots(figsize=(8, 4))
+    fig.subplots_adjust(bottom=SHARE_BOTTOM)
     ax.bar(range(N_WING_JOINTS), values, color=["tab:red" if v > RESERVE_SHARE_LIMIT else "tab:green" for v in values])
     ax.axhline(RESERVE_SHARE_LIMIT, color="k", ls="--", lw=1, label="issue 7 criterion (10 %)")
     ax.set_xticks(range(N_WING_JOINTS), [n.rsplit("_", 1)[0] for n in names], rotation=30, fontsize=8)

@@ -77,10 +77,16 @@ def _new_axes(ncols: int = 1):
     return fig, np.atleast_1d(fig.subplots(1, ncols))
 
 
+#: Bottom margin of the chapter-4 figures [figure fraction]: 0.63 in of their 4.2 in, room
+#: for the x labels' math (``$\tilde l_{CE}$``); matplotlib's 0.11 cut their descenders, so
+#: each figure was drawn twice (issue 15, :func:`~ibis_pin.outputs.files.save_figure`).
+CURVES_BOTTOM = 0.15
+
+
 def _save(fig, path: Path, written: list[Path]) -> None:
     for ax in fig.axes:
         ax.grid(True, alpha=0.3)
-    fig.subplots_adjust(wspace=0.3)
+    fig.subplots_adjust(wspace=0.3, bottom=CURVES_BOTTOM)
     written.append(save_figure(fig, path))
 
 
