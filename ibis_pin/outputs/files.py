@@ -126,8 +126,9 @@ def save_figures(
     """:func:`save_figure` of each figure as ``folder/<stem>.png`` (``figures``: stem →
     figure). The figures are drawn one after the other in this thread; one worker thread
     encodes and writes each PNG while the next is drawn (zlib and the write release the GIL;
-    issue 15: 0.2 s of the 13 flight-job figures off the wall time on 2 cores). Every file is
-    written when this returns, and the first error of a worker is raised here."""
+    issue 15: the 0.17 s CPU of encoding the 13 flight-job figures runs beside their 0.75 s
+    of drawing when the second core is free). Every file is written when this returns, and
+    the first error of the worker is raised here."""
     from concurrent.futures import ThreadPoolExecutor
 
     folder = Path(folder)
