@@ -114,22 +114,39 @@ def pitching_moment_figure(result: FlightResult, mean_chord_m: float) -> Figure:
     return fig
 
 
-#: Left margin of the 5 in × 5 in phase diagrams [figure fraction]: 0.85 in, room for tick labels
-#: such as ``−0.75`` and the two-line-high y label (matplotlib's 0.125, 0.625 in, put the label
-#: of the velocity diagram 0.10 in beyond the canvas; issue 15: then the figure can be cropped
-#: from one drawing, :func:`~ibis_pin.outputs.files.save_figure`).
-PHASE_LEFT = 0.17
+#: Axes of the phase diagrams [inch]: matplotlib's default axes of a 5 in × 5 in figure
+#: (3.875 in × 3.85 in, 0.5 in right, 0.55 in bottom, 0.6 in top margin) with a left margin
+#: of 0.85 in instead of 0.625 in, room for the tick labels (``−0.75``) and the y label, which
+#: reached 0.10 in beyond the canvas (issue 15: inside it, the figure is cropped from one
+#: drawing, :func:`~ibis_pin.outputs.files.save_figure`). The figure grows by the 0.225 in.
+PHASE_AXES_IN = {"left": 0.85, "width": 3.875, "right": 0.5}
 
-#: Bottom margin of the 8 in × 3.5 in flight path [figure fraction]: 0.525 in for the x tick
-#: labels and the x label (matplotlib's 0.11, 0.385 in, cut the label's descenders by 0.05 in).
-PATH_BOTTOM = 0.15
+#: Axes of the flight path [inch]: matplotlib's default axes of an 8 in × 3.5 in figure
+#: (2.695 in high, 0.42 in top margin) with a bottom margin of 0.525 in instead of 0.385 in
+#: for the x tick labels and the x label, whose descenders the canvas cut by 0.05 in.
+PATH_AXES_IN = {"bottom": 0.525, "height": 2.695, "top": 0.42}
+
+
+def _axes_in_inches(fig: Figure, left: float | None = None, width: float | None = None, right: float | None = None,
+                    bottom: float | None = None, height: float | None = None, top: float | None = None) -> None:
+    """Size ``fig`` to hold its axes with the given margins and size [inch] in one direction
+    (left/width/right or bottom/height/top), keeping the other."""
+    w_in, h_in = fig.get_size_inches()
+    if width is not None:
+        w_in = left + width + right
+        fig.set_size_inches(w_in, h_in)
+        fig.subplots_adjust(left=left / w_in, right=(left + width) / w_in)
+    if height is not None:
+        h_in = bottom + height + top
+        fig.set_size_inches(w_in, h_in)
+        fig.subplots_adjust(bottom=bottom / h_in, top=(bottom + height) / h_in)
 
 
 def _phase_figure(values: np.ndarray, quantity: str, symbol: str, unit: str, mark: Callable[[Any], None]) -> Figure:
     """Vertical (−z, up) against horizontal (x) component of a body CoG quantity (N × 3);
     ``mark(ax)`` adds the figure's reference point."""
     fig, ax = plt.subplots(figsize=(5, 5))
-    fig.subplots_adjust(left=PHASE_LEFT)
+    _axes_in_inches(fig, **PHASE_AXES_IN)
     ax.plot(values[:, 0], -values[:, 2], color="tab:blue")
     mark(ax)
     finish_axes(
@@ -160,7 +177,7 @@ def flight_path_figure(result: FlightResult) -> Figure:
     """Fig. 5.7 analogue: body CoG path, altitude (−z) against distance [m]."""
     pos = result.base_position()
     fig, ax = plt.subplots(figsize=(8, 3.5))
-    fig.subplots_adjust(bottom=PATH_BOTTOM)
+    _axes_in_inches(fig, **PATH_AXES_IN)
     ax.plot(pos[:, 0], -pos[:, 2] * 1e3, color="tab:blue")
     finish_axes(ax, "distance x [m]", "altitude −z [mm]", f"Flight path over {result.cycles} wingbeat(s)")
     return fig
