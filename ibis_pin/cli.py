@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import os
 import signal
@@ -407,6 +408,14 @@ def _add_engine_options(p: argparse.ArgumentParser, serial_help: str) -> None:
     where.add_argument("--serial", action="store_true", help=serial_help)
 
 
+#: First-generation threshold of Python's cyclic garbage collector while a command runs (CPython's
+#: default 700): a job allocates millions of short-lived numpy arrays and matplotlib artists, and
+#: at 700 the collector ran ~430 times in ``ibis-pin flight --gait table51`` (0.24 s of its 3.2 s
+#: job); at 10,000 it runs 29 times (0.04 s), the same peak memory (347 MB; issue 15). Restored
+#: when the command returns (an in-process caller keeps its own setting).
+GC_THRESHOLD_0 = 10_000
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``ibis-pin`` console script.
 
@@ -414,6 +423,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     SIGTERM 143 (results folders left as they were); a closed stdout (``| head``) exits 0.
     """
     args = build_parser().parse_args(_negative_values(sys.argv[1:] if argv is None else argv))
+    thresholds = gc.get_threshold()
+    gc.set_threshold(GC_THRESHOLD_0, *thresholds[1:])
     try:
         previous = signal.signal(signal.SIGTERM, _on_sigterm)
     except ValueError:  # not the main thread: leave signals alone
@@ -443,6 +454,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"ibis-pin {args.command}: terminated", file=sys.stderr)
         return 143
     finally:
+        gc.set_threshold(*thresholds)
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
 

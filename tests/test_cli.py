@@ -9,7 +9,9 @@ import sys
 
 import pytest
 
+from ibis_pin import cli
 from ibis_pin.cli import main
+from ibis_pin.exceptions import ParameterError
 
 
 def test_info_text_shows_both_lopt_sets(capsys):
@@ -126,3 +128,21 @@ def test_version(capsys):
         main(["--version"])
     assert exit_info.value.code == 0
     assert "ibis-pin 0.1.0" in capsys.readouterr().out
+
+
+def test_commands_run_with_fewer_collections_and_restore_the_setting(monkeypatch, capsys):
+    # property: while a command runs, the collector's first threshold is cli.GC_THRESHOLD_0; after
+    # it (also after an error) the caller's thresholds are back
+    import gc
+
+    seen = []
+    monkeypatch.setattr(cli, "_cmd_info", lambda args: seen.append(gc.get_threshold()) or 0)
+    before = gc.get_threshold()
+    assert cli.main(["info"]) == 0
+    assert seen[0] == (cli.GC_THRESHOLD_0, *before[1:]) and gc.get_threshold() == before
+
+    def failing(args):
+        raise ParameterError("speed_m_s", "must be > 0")
+
+    monkeypatch.setattr(cli, "_cmd_info", failing)
+    assert cli.main(["info"]) == 2 and gc.get_threshold() == before
