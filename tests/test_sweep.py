@@ -66,9 +66,13 @@ def test_serial_sweep_files(serial_sweep):
 
 
 def test_local_cluster_gives_identical_rows(serial_sweep, tmp_path):
+    # property: the same rows as serial; and this process's environment as before (distributed's
+    # nanny sets OMP_NUM_THREADS, PYTHONHASHSEED, … here to spawn its workers: restored)
     out = tmp_path / "local"
+    before = dict(os.environ)
     assert main(["sweep", "--speeds", "14,15", *FAST, "--workers", "2", "--out", str(out)]) == 0
     _same_rows(_rows(serial_sweep), _rows(out))
+    assert dict(os.environ) == before
 
 
 def test_resumed_sweep_skips_done_points(serial_sweep, tmp_path, capsys):

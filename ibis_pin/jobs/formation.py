@@ -51,6 +51,7 @@ from ibis_pin.flight.formation import (
 from ibis_pin.flight.power_trim import DEFAULT_FREE, power_optimal_trim
 from ibis_pin.flight.setup import FlightSetup
 from ibis_pin.inverse.pipeline import muscle_summary, static_optimization
+from ibis_pin.jobs.flight import one_blas_thread
 from ibis_pin.jobs.sweep import TaskRunner
 from ibis_pin.model.bird import load_bird
 from ibis_pin.outputs.files import save_figure, write_csv, write_json
@@ -164,6 +165,7 @@ def _run_points(runner: TaskRunner, work: FormationWork, points: list[Placement]
 
 
 @results_job
+@one_blas_thread
 def run_formation(speed_m_s: float, dx, dy, dz=(0.0,), phase=(SPATIAL,), *, phase_at_best=(),
                   aero: str = DEFAULT_AERO, wake_model: str = "rolled-up", samples: int = DEFAULT_SAMPLES,
                   free_parameters: Sequence[str] = DEFAULT_FREE, serial: bool = False, workers: int | None = None,

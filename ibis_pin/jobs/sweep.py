@@ -28,7 +28,9 @@ thread per task) to jobs whose points are independent tasks (``ibis-pin formatio
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -155,16 +157,32 @@ def _dask(chain_list, done, out, keep_runs, record, client) -> None:
         record(future.result()[0])
 
 
-def _client(scheduler: str | None, workers: int | None):
+@contextlib.contextmanager
+def dask_client(scheduler: str | None, workers: int | None):
+    """A ``distributed.Client`` of the scheduler at ``scheduler``, or of a LocalCluster of
+    ``workers`` single-threaded processes (default one per core), closed on exit. This
+    process's environment is restored then: distributed's nanny sets ``OMP_NUM_THREADS=1``,
+    ``PYTHONHASHSEED``, … here before it spawns a worker and leaves them, so processes started
+    later ran differently (a formation job started as a subprocess after a sweep computed its
+    leader with one BLAS thread, 1e-8 off)."""
     from distributed import Client, LocalCluster
 
-    if scheduler is not None:
-        return Client(scheduler), None
-    import os
-
-    cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                           dashboard_address=None)
-    return Client(cluster), cluster
+    environ = dict(os.environ)
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+    try:
+        client = Client(scheduler if cluster is None else cluster)
+        try:
+            yield client
+        finally:
+            client.close()
+    finally:
+        if cluster is not None:
+            cluster.close()
+        os.environ.clear()
+        os.environ.update(environ)
 
 
 def _one_thread(function: Callable, shared: Any, item: Any) -> Any:
@@ -187,19 +205,18 @@ class TaskRunner:
         if workers is not None and int(workers) < 1:
             raise ParameterError("workers", f"must be >= 1, got {workers}")
         self.scheduler, self.workers, self.serial = scheduler, workers, bool(serial)
-        self._client = self._cluster = None
+        self._client = None
+        self._stack = contextlib.ExitStack()
 
     def __enter__(self) -> TaskRunner:
+        self._stack = contextlib.ExitStack()
         if not self.serial:
-            self._client, self._cluster = _client(self.scheduler, self.workers)
+            self._client = self._stack.enter_context(dask_client(self.scheduler, self.workers))
         return self
 
     def __exit__(self, *_exc) -> None:
-        if self._client is not None:
-            self._client.close()
-        if self._cluster is not None:
-            self._cluster.close()
-        self._client = self._cluster = None
+        self._stack.close()
+        self._client = None
 
     def map(self, function: Callable, items: Sequence[Any], shared: Any = None,
             on_result: Callable[[int, Any], None] | None = None) -> list[Any]:
@@ -266,13 +283,8 @@ def run_sweep(
     if serial:
         _serial(chain_list, done, out, keep_runs, record)
     else:
-        client, cluster = _client(scheduler, workers)
-        try:
+        with dask_client(scheduler, workers) as client:
             _dask(chain_list, done, out, keep_runs, record, client)
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
     ordered = sorted(rows.values(), key=lambda r: (r["variant_index"], r["speed_m_s"]))
     write_sweep_table(out, ordered, variants)
     say(f"sweep: {sum(bool(r.get('trimmed')) for r in ordered)} of {len(ordered)} points trimmed, "
