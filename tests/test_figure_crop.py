@@ -11,6 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from figure_samples import grid_of_axes, one_axes  # noqa: E402
 from matplotlib.transforms import Bbox  # noqa: E402
 from PIL import Image  # noqa: E402
 
@@ -28,34 +29,6 @@ PAD_PX = 12  # savefig.pad_inches 0.1 in (matplotlib's default) at 120 dpi
 WHITE = np.array([255.0, 255.0, 255.0, 255.0])
 
 
-def _one_axes(facecolor="white"):
-    fig, ax = plt.subplots(figsize=(7, 4), facecolor=facecolor)
-    x = np.linspace(0.0, 1.0, 201)
-    for k in range(3):
-        ax.plot(x, np.sin(2 * np.pi * (x + k / 3)), label=f"component {k}")
-    ax.set_xlabel("t / T [-]")
-    ax.set_ylabel("force [N]")
-    ax.set_title("A title wider than the axes would be with a long text")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
-    return fig
-
-
-def _grid_of_axes():
-    # shared axes, per-axes titles, a super title and a super y label (the activations figure)
-    fig, axes = plt.subplots(4, 2, figsize=(9, 8), sharex=True, sharey=True)
-    x = np.linspace(0.0, 1.0, 201)
-    for k, ax in enumerate(axes.ravel()):
-        ax.plot(x, 0.5 + 0.5 * np.sin(2 * np.pi * x + k), label="activation a")
-        ax.plot(x, 0.5 + 0.4 * np.cos(2 * np.pi * x + k), "--", label="excitation s")
-        ax.set_title(f"muscle {k}", fontsize=9)
-        ax.set_ylim(-0.05, 1.05)
-    axes[0, 0].legend(fontsize=7)
-    for ax in axes[-1]:
-        ax.set_xlabel("wingbeat phase t/T [-]")
-    fig.supylabel("activation, excitation [-]")
-    fig.suptitle("Activations and excitations, right wing")
-    return fig
 
 
 def _saved(fig, tmp_path, metadata=None) -> tuple[np.ndarray, Image.Image]:
@@ -80,7 +53,7 @@ def _assert_tight_pad(img: np.ndarray, background: np.ndarray) -> None:
         assert edge.any()
 
 
-@pytest.mark.parametrize("make", [_one_axes, _grid_of_axes])
+@pytest.mark.parametrize("make", [one_axes, grid_of_axes])
 def test_background_pad_and_a_tight_crop(make, tmp_path):
     # property: 12 px of white on each side, ink on each pad boundary (nothing cropped off,
     # nothing left over); the image is the very one savefig draws at that box: the same pixels
@@ -116,7 +89,7 @@ def _closest_overlay(a: np.ndarray, b: np.ndarray, shift: int = 2, k: int = 8) -
     return best
 
 
-@pytest.mark.parametrize("make", [_one_axes, _grid_of_axes])
+@pytest.mark.parametrize("make", [one_axes, grid_of_axes])
 def test_the_tight_fallback_draws_the_same_picture(make, tmp_path):
     # The fallback draws at matplotlib's tight box, which starts a fraction of a pixel off the
     # canvas grid (text snaps to whole pixels there, lines do not) and ignores the half line
@@ -137,7 +110,7 @@ def test_the_tight_fallback_draws_the_same_picture(make, tmp_path):
 def test_metadata_chunks_as_savefig_writes_them(tmp_path):
     # property: the crop's PNG carries the same text chunks (matplotlib's Software, the run
     # tag) and the same pHYs resolution (120 dpi) as savefig's PNG of the fallback
-    fig = _one_axes()
+    fig = one_axes()
     tags = {"ibis-pin run_id": "20261215T120000-abc123"}
     try:
         _, image = _saved(fig, tmp_path, metadata=tags)
@@ -155,7 +128,7 @@ def test_metadata_chunks_as_savefig_writes_them(tmp_path):
 def test_transparent_figure(how, tmp_path):
     # property: on a transparent face (alpha 0) ink is what has alpha > 0: a pad of 12 px of
     # alpha 0 on each side and ink at each pad boundary
-    fig = _one_axes(facecolor="none" if how == "facecolor none" else "white")
+    fig = one_axes(facecolor="none" if how == "facecolor none" else "white")
     try:
         with matplotlib.rc_context({"savefig.transparent": how == "savefig.transparent"}):
             face = saved_face_rgba(fig)
@@ -170,7 +143,7 @@ def test_transparent_figure(how, tmp_path):
 def test_translucent_face(tmp_path):
     # property: a face of alpha 0.5 is background too: the pad holds its value (51, 102, 153,
     # 128 = round(255 x (0.2, 0.4, 0.6, 0.5))), ink at each pad boundary
-    fig = _one_axes(facecolor=(0.2, 0.4, 0.6, 0.5))
+    fig = one_axes(facecolor=(0.2, 0.4, 0.6, 0.5))
     try:
         face = saved_face_rgba(fig)
         got, _ = _saved(fig, tmp_path)
@@ -199,9 +172,9 @@ def test_ink_box_refuses_ink_on_the_edge_and_a_foreign_corner():
 def test_save_figures_writes_the_files_of_save_figure(tmp_path):
     # property: the pipelined writer (draw here, encode and write in a worker thread) writes
     # byte for byte the PNGs of save_figure, the crop and the tight fallback alike
-    edged = _one_axes()
+    edged = one_axes()
     edged.text(0.5, 0.0, "a note across the bottom edge", ha="center", va="center")  # -> fallback
-    figures = {"cropped": _one_axes(), "edged": edged}
+    figures = {"cropped": one_axes(), "edged": edged}
     tags = {"ibis-pin run_id": "r1"}
     try:
         paths = save_figures(figures, tmp_path / "together", metadata=tags)
@@ -218,7 +191,7 @@ def test_save_figures_raises_the_writer_error(tmp_path):
     # property: a write that fails in the worker thread (the folder is a file) is raised
     blocker = tmp_path / "figures"
     blocker.write_text("not a folder")
-    fig = _one_axes()
+    fig = one_axes()
     try:
         with pytest.raises(OSError):
             save_figures({"a": fig}, blocker)

@@ -13,42 +13,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from figure_samples import grid_of_axes, one_axes  # noqa: E402
 from PIL import Image  # noqa: E402
 
 from ibis_pin.outputs.files import _tight_png, canvas_rgba, ink_box, save_figure  # noqa: E402
 
 
-def _one_axes():
-    fig, ax = plt.subplots(figsize=(7, 4))
-    x = np.linspace(0.0, 1.0, 201)
-    for k in range(3):
-        ax.plot(x, np.sin(2 * np.pi * (x + k / 3)), label=f"component {k}")
-    ax.set_xlabel("t / T [-]")
-    ax.set_ylabel("force [N]")
-    ax.set_title("A title wider than the axes would be with a long text")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
-    return fig
-
-
-def _grid_of_axes():
-    # shared axes, per-axes titles, a super title and a super y label (the activations figure)
-    fig, axes = plt.subplots(4, 2, figsize=(9, 8), sharex=True, sharey=True)
-    x = np.linspace(0.0, 1.0, 201)
-    for k, ax in enumerate(axes.ravel()):
-        ax.plot(x, 0.5 + 0.5 * np.sin(2 * np.pi * x + k), label="activation a")
-        ax.plot(x, 0.5 + 0.4 * np.cos(2 * np.pi * x + k), "--", label="excitation s")
-        ax.set_title(f"muscle {k}", fontsize=9)
-        ax.set_ylim(-0.05, 1.05)
-    axes[0, 0].legend(fontsize=7)
-    for ax in axes[-1]:
-        ax.set_xlabel("wingbeat phase t/T [-]")
-    fig.supylabel("activation, excitation [-]")
-    fig.suptitle("Activations and excitations, right wing")
-    return fig
-
-
-@pytest.mark.parametrize("make", [_one_axes, _grid_of_axes])
+@pytest.mark.parametrize("make", [one_axes, grid_of_axes])
 def test_same_pixels_as_bbox_tight(make, tmp_path):
     # property: the same image size and pixels as matplotlib's bbox_inches="tight" at 120 dpi
     fig = make()
@@ -66,7 +37,7 @@ def test_same_pixels_as_bbox_tight(make, tmp_path):
 def _beyond_the_canvas():
     # a y label pushed left across the canvas edge (axes x = -0.16: 0.87 in left of the axes,
     # whose left is at 0.875 in) and a note centred on the bottom edge: ink on the canvas edge
-    fig = _one_axes()
+    fig = one_axes()
     fig.axes[0].yaxis.set_label_coords(-0.16, 0.5)
     fig.text(0.5, 0.0, "a note across the bottom edge", ha="center", va="center")
     return fig

@@ -268,6 +268,27 @@ def _coefficients(alpha, reynolds, p):
 
 
 @_jit
+def chord_plane_air(vel, r, y, wind, has_wind, strip_wind, has_strip_wind):
+    """Chord-plane air velocity (u_x, u_z) [m/s] at a strip y [m] along the span axis of a frame
+    with rotation ``r`` (frame → earth) and ``LOCAL`` velocity ``vel`` (v, ω) (6,): the uniform
+    ``wind`` (3,) (with ``has_wind``) and the strip's own ``strip_wind`` (3,) (with
+    ``has_strip_wind``), earth axes, minus the strip's velocity (v_x − ω_z y, v_z + ω_x y), which
+    comes back as (v_x, v_z) [m/s]."""
+    v_x = vel[0] - vel[5] * y  # v_x − ω_z y
+    v_z = vel[2] + vel[3] * y  # v_z + ω_x y
+    if has_wind:  # Rᵀ w: chord-plane components of the wind
+        u_x = (wind[0] * r[0, 0] + wind[1] * r[1, 0] + wind[2] * r[2, 0]) - v_x
+        u_z = (wind[0] * r[0, 2] + wind[1] * r[1, 2] + wind[2] * r[2, 2]) - v_z
+    else:
+        u_x, u_z = 0.0 - v_x, 0.0 - v_z
+    if has_strip_wind:  # (ĉ·w, n̂·w) of the strip's wind
+        w = strip_wind
+        u_x += w[0] * r[0, 0] + w[1] * r[1, 0] + w[2] * r[2, 0]
+        u_z += w[0] * r[0, 2] + w[1] * r[1, 2] + w[2] * r[2, 2]
+    return u_x, u_z, v_x, v_z
+
+
+@_jit
 def strip_loads(vel_local, rot, origin, p_body, wind, has_wind, offset, has_offset, strip_wind, has_strip_wind,
                 seg, y, chord, area, right, p, half_rho, nu, strips, totals):
     """The strip math of :func:`ibis_pin.aero.strip_loads.strip_loads_numpy` (same arguments,
@@ -280,17 +301,8 @@ def strip_loads(vel_local, rot, origin, p_body, wind, has_wind, offset, has_offs
         for k in range(n):
             s, yk = seg[k], y[k]
             r = rot[f, s]
-            v_x = vel_local[f, s, 0] - vel_local[f, s, 5] * yk  # v_x − ω_z y
-            v_z = vel_local[f, s, 2] + vel_local[f, s, 3] * yk  # v_z + ω_x y
-            if has_wind:  # Rᵀ w: chord-plane components of the wind
-                ux = (wind[0] * r[0, 0] + wind[1] * r[1, 0] + wind[2] * r[2, 0]) - v_x
-                uz = (wind[0] * r[0, 2] + wind[1] * r[1, 2] + wind[2] * r[2, 2]) - v_z
-            else:
-                ux, uz = 0.0 - v_x, 0.0 - v_z
-            if has_strip_wind:
-                w = strip_wind[f, k]
-                ux += w[0] * r[0, 0] + w[1] * r[1, 0] + w[2] * r[2, 0]
-                uz += w[0] * r[0, 2] + w[1] * r[1, 2] + w[2] * r[2, 2]
+            ux, uz, v_x, v_z = chord_plane_air(vel_local[f, s], r, yk, wind, has_wind,
+                                               strip_wind[f, k] if has_strip_wind else wind, has_strip_wind)
             speed = math.hypot(ux, uz)
             alpha = math.atan2(-uz, -ux)
             if has_offset:

@@ -24,7 +24,14 @@ import math
 
 import numpy as np
 
-from ibis_pin.aero.kernels_numba import _coefficients, _jit, _lift, horseshoe_influence, solve_circulation
+from ibis_pin.aero.kernels_numba import (
+    _coefficients,
+    _jit,
+    _lift,
+    chord_plane_air,
+    horseshoe_influence,
+    solve_circulation,
+)
 from ibis_pin.aero.lifting_line_numba import (
     bird_loads,
     carry_through_influence,
@@ -106,17 +113,8 @@ def _strips(rot, origin, vel_local, wind, has_wind, strip_wind, has_strip_wind, 
         for i in range(n):
             s, yi = seg[i], y[i]
             r = rot[f, s]
-            v_x = vel_local[f, s, 0] - vel_local[f, s, 5] * yi  # v_x − ω_z y
-            v_z = vel_local[f, s, 2] + vel_local[f, s, 3] * yi  # v_z + ω_x y
-            if has_wind:  # Rᵀ w: chord-plane components of the wind
-                u_x = (wind[0] * r[0, 0] + wind[1] * r[1, 0] + wind[2] * r[2, 0]) - v_x
-                u_z = (wind[0] * r[0, 2] + wind[1] * r[1, 2] + wind[2] * r[2, 2]) - v_z
-            else:
-                u_x, u_z = 0.0 - v_x, 0.0 - v_z
-            if has_strip_wind:  # (ĉ·w, n̂·w) of the strip's wind
-                w = strip_wind[f, i]
-                u_x += w[0] * r[0, 0] + w[1] * r[1, 0] + w[2] * r[2, 0]
-                u_z += w[0] * r[0, 2] + w[1] * r[1, 2] + w[2] * r[2, 2]
+            u_x, u_z, _, _ = chord_plane_air(vel_local[f, s], r, yi, wind, has_wind,
+                                             strip_wind[f, i] if has_strip_wind else wind, has_strip_wind)
             speed = math.hypot(u_x, u_z)
             moving = 1.0 if speed > 0.0 else 0.0
             ss[0, f, i] = speed
