@@ -19,6 +19,11 @@ system: both wings + carry-through; ``wing_force_right_N``/``left`` are the stri
 Fields of the loads: ``alpha_rad`` is the effective angle, ``air_velocity_m_s`` and
 ``airspeed_m_s`` the kinematic u⊥ (as in the blade element), ``cl``/``cd`` the section
 coefficients at the effective angle.
+
+With the compiled kernels on, :meth:`LiftingLineModel.loads_batch` computes all of this in one
+compiled call per batch (:mod:`ibis_pin.aero.lifting_line_frames`, issue 15);
+:meth:`LiftingLineModel.loads_python` is the same step by step, its reference and the path of
+stalled frames.
 """
 
 from __future__ import annotations
